@@ -59,6 +59,11 @@ def test_subject01_walking_ik(subject01):
         mine = result.coordinates[ok, result.coordinate_names.index(f"hip_flexion_{side}")]
         theirs = np.radians(np.interp(result.time[ok], t, ref.column(f"hip_flexion_{side}")))
         assert np.corrcoef(mine, theirs)[0, 1] > 0.95
+        # feet flat in the static pose: the ankle's neutral agrees with OpenSim's within 3 deg (with the
+        # plain marker fit of the shod feet it was +7.7 deg, the static ankle at its dorsiflexion limit)
+        mine = result.coordinates[ok, result.coordinate_names.index(f"ankle_angle_{side}")]
+        theirs = np.radians(np.interp(result.time[ok], t, ref.column(f"ankle_angle_{side}")))
+        assert abs(np.degrees(np.mean(mine - theirs))) < 3.0
 
 
 def test_cli_scale_and_ik_on_gait_raw(tmp_path, capsys):

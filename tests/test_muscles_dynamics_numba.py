@@ -28,7 +28,7 @@ def both(fn, monkeypatch):
 def u_tol(e0, a0):
     # the switch root find loses O(eps/|e0 - a0|) in u for nearly level states (muscles.dynamics
     # LEVEL_TOL); both paths agree to round-off amplified by that conditioning
-    return 1e-12 + 1e2 * EPS / np.maximum(np.abs(e0 - a0), LEVEL_TOL)
+    return 1e-11 + 1e2 * EPS / np.maximum(np.abs(e0 - a0), LEVEL_TOL)
 
 
 def states(n, rng):

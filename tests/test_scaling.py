@@ -187,3 +187,42 @@ def test_scaling_needs_pelvis_markers():
                   markers=Markers(("RKNE", "RANK", "RTOE"), np.arange(3) / 100.0, np.zeros((3, 3, 3))))
     with pytest.raises(TlemError, match="ASIS"):
         scale_model(trial, 70.0, 1.7, "helen-hayes")
+
+
+def test_flat_feet_levels_the_sole_and_leaves_the_rest():
+    from tlem.scaling import flat_feet, plantar_normal
+    model = tlem.load_model()
+    rng = np.random.default_rng(12)
+    q = np.repeat(model.neutral_configuration()[None], 4, axis=0)  # standing-like: joints within 15 deg
+    q[:, 7:] += rng.uniform(-0.26, 0.26, (4, q.shape[1] - 7))
+    q[:, 3:7] = [pin.Quaternion(pin.exp3(np.array([0.1, a, -0.05]))).coeffs() for a in rng.uniform(-3, 3, 4)]
+    flat = flat_feet(model, q)
+    data = model.pin_model.createData()
+    n = plantar_normal(model.dataset)
+    assert n[1] > 0.99  # the TLEM 2.0 plantar landmarks lie in a horizontal plane of the foot frame
+    changed = [1 + model.coordinate_names.index(f"{c}_{s}") for c in ("ankle_angle", "subtalar_angle") for s in "rl"]
+    keep = np.setdiff1d(np.arange(q.shape[1]), changed)
+    np.testing.assert_array_equal(flat[:, keep], q[:, keep])
+    for qf in flat:
+        pin.framesForwardKinematics(model.pin_model, data, qf)
+        for side, m in (("r", np.eye(3)), ("l", np.diag([1.0, 1.0, -1.0]))):
+            up = data.oMf[model.pin_model.getFrameId(f"foot_{side}")].rotation @ (m @ n)
+            np.testing.assert_allclose(up, [0.0, 1.0, 0.0], atol=1e-9)
+
+
+def test_foot_flat_recovers_the_static_ankle_of_shod_markers():
+    """Markers on a shoe sit above the landmarks they are mapped to. Raising the heel marker by 25 mm
+    (a heel counter) tilts the foot of a plain marker fit; with the feet set flat, the standing
+    subject's ankle and subtalar angles (0 in the synthetic trial) come back."""
+    rng = np.random.default_rng(13)
+    factors, hip = truth_factors(width=1.0, femur=1.1, tibia=1.1, foot=1.05)
+    trial = synthetic_static("gait2392", factors, hip, rng)
+    for name in ("R.Heel", "L.Heel"):
+        trial.markers.positions[:, trial.markers.names.index(name), 1] += 0.025
+    fitted = scale_model(trial, 70.0, 1.75, "gait2392", foot_flat=False).report
+    flat = scale_model(trial, 70.0, 1.75, "gait2392").report  # a standing trial: foot_flat by default
+    assert flat["foot_flat"] and not fitted["foot_flat"]
+    assert abs(fitted["static_pose_deg"]["ankle_angle_r"]) > 2.0
+    for c in ("ankle_angle_r", "ankle_angle_l", "subtalar_angle_r", "subtalar_angle_l"):
+        assert abs(flat["static_pose_deg"][c]) < 0.5, c
+    assert any("feet flat" in n for n in flat["notes"])

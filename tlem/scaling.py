@@ -434,6 +434,60 @@ FORMAT_VERSION = 1
 GENERIC_STATURE_M = 1.74  # the thesis's specimen (ch. 2); only when neither a height nor leg markers are given
 
 
+PLANTAR_LANDMARKS = ("heel_contact", "first_metatarsal_contact", "fifth_metatarsal_contact")
+
+
+def plantar_normal(ds: Dataset) -> np.ndarray:
+    """Unit normal (foot frame, right side, pointing up out of the sole) of the plane through the
+    TLEM 2.0 plantar landmarks heel_contact, first and fifth metatarsal contact."""
+    heel, first, fifth = (np.asarray(ds.landmarks["foot"][n], float) for n in PLANTAR_LANDMARKS)
+    n = np.cross(fifth - heel, first - heel)
+    n /= np.linalg.norm(n)
+    return n if n[1] > 0 else -n
+
+
+def flat_feet(model, q_frames: np.ndarray) -> np.ndarray:
+    """Static poses (n, nq) with each foot flat on the floor, every other coordinate unchanged.
+
+    In a standing trial the sole is on the floor. The foot markers of a shod subject sit on the shoe,
+    centimetres above the plantar landmarks they are mapped to, and a marker fit then tilts the foot
+    (subject01: the ankle at its 12.6° dorsiflexion limit). As the "foot flat" option of Vicon's
+    Plug-in Gait does for its foot offsets, the foot's orientation in the static pose is taken from the
+    floor instead: the ankle and subtalar angles are solved (Gauss-Newton, 2 equations in 2 unknowns)
+    so that the plantar normal (:func:`plantar_normal`) is vertical (world y); the foot's heading
+    then follows from the tibia. The foot markers are registered in this pose.
+    """
+    import pinocchio as pin
+    pm = model.pin_model
+    data = pm.createData()
+    ds = getattr(model, "dataset", None)
+    normal = plantar_normal(ds) if ds is not None else np.array([0.0, 1.0, 0.0])
+    out = np.array(q_frames, float)
+    for side in ("r", "l"):
+        fid = pm.getFrameId(f"foot_{side}")
+        n_local = normal if side == "r" else MIRROR @ normal
+        idx = [1 + model.coordinate_names.index(f"{c}_{side}") for c in ("ankle_angle", "subtalar_angle")]
+        jids = [pm.getJointId(f"{c}_{side}") for c in ("ankle_angle", "subtalar_angle")]
+        for q in out:
+            for _ in range(50):
+                pin.computeJointJacobians(pm, data, q)
+                pin.updateFramePlacements(pm, data)
+                n_world = data.oMf[fid].rotation @ n_local
+                tilt = n_world[[0, 2]]
+                if np.max(np.abs(tilt)) < 1e-12:
+                    break
+                # d n/dt = w x n, with w the joint axes' angular velocities in world axes
+                axes = [pin.getJointJacobian(pm, data, j, pin.ReferenceFrame.WORLD)[3:, pm.joints[j].idx_v]
+                        for j in jids]
+                jac = np.column_stack([np.cross(a, n_world)[[0, 2]] for a in axes])
+                step = np.linalg.lstsq(jac, -tilt, rcond=None)[0]
+                q[idx] += step * min(1.0, 0.3 / max(np.max(np.abs(step)), 1e-300))  # at most 0.3 rad a step
+            else:
+                raise TlemError(f"the {side} foot could not be set flat in the static pose (ankle and subtalar "
+                                f"angles did not converge)")
+    return out
+
+
 @dataclass
 class ScaledModel:
     """The result of :func:`scale_model`.
@@ -469,7 +523,7 @@ def _is_moving(trial, names, threshold: float = 0.10) -> float:
 def scale_model(trial, mass: float, height: float | None = None, markerset=None, *,
                 time_range: tuple[float, float] | None = None, first_frames: int = 10, max_frames: int = 60,
                 specimen_mass: float = SPECIMEN_MASS_KG, register_landmarks: bool = True,
-                moving_threshold: float = 0.10) -> ScaledModel:
+                moving_threshold: float = 0.10, foot_flat: bool | None = None) -> ScaledModel:
     """Scale TLEM 2.0 to a subject from a static trial (see the module doc).
 
     Parameters
@@ -487,6 +541,9 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
     register_landmarks: also register the landmark markers on their segments from the static
         trial (OpenSim-style marker placement); by default only cluster markers are registered and
         landmark markers stay on the scaled landmarks.
+    foot_flat: register the foot markers with each foot flat on the floor (:func:`flat_feet`);
+        default (None): when the static frames come from a standing trial, not when they are the
+        first frames of a moving one.
     """
     from tlem.build import build_model
     from tlem.dataset import load_dataset
@@ -570,6 +627,19 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
     ik = InverseKinematics(model, lm)
     static_lm = ik.solve(meas_lm, time[sel])
 
+    fitted_pose = np.median(static_lm.coordinates, axis=0)
+    if foot_flat is None:
+        foot_flat = not how.startswith("the first")
+    if foot_flat:
+        static_lm.q[:] = flat_feet(model, static_lm.q)
+        static_lm.coordinates[:] = np.array([model.coordinates_of(q) for q in static_lm.q])
+        flat_pose = np.median(static_lm.coordinates, axis=0)
+        ci = model.coordinate_names.index
+        notes.append("feet flat in the static pose: ankle and subtalar angles set so that each foot's plantar plane "
+                     "is horizontal before the markers are registered (the marker fit alone gave ankle "
+                     + ", ".join(f"{s} {np.degrees(fitted_pose[ci(f'ankle_angle_{s}')]):.1f}" for s in "rl")
+                     + " deg, subtalar " + ", ".join(f"{s} {np.degrees(fitted_pose[ci(f'subtalar_angle_{s}')]):.1f}"
+                                                     for s in "rl") + " deg)")
     reg_names = [n for n in used if markerset.markers[n].is_cluster or register_landmarks]
     reg_pos = register(model, static_lm.q, np.stack([measured[n] for n in reg_names], axis=1),
                        [markerset.markers[n].body for n in reg_names]) if reg_names else np.zeros((0, 3))
@@ -613,13 +683,17 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
         "markers_unknown": unknown, "markers_empty_in_trial": empty, "markers_of_set_absent": absent,
         "static_pose_deg": {c: float(np.degrees(v)) for c, v in
                             zip(model.coordinate_names[3:], np.median(static_lm.coordinates[:, 3:], axis=0))},
+        "static_pose_marker_fit_deg": {c: float(np.degrees(v)) for c, v in
+                                       zip(model.coordinate_names[3:], fitted_pose[3:])},
+        "foot_flat": bool(foot_flat),
         "notes": notes,
         "settings": {"inertia": model.settings.get("inertia_regression"), "muscle_scaling":
                      "fibre and tendon slack length x element length ratio (straight-line neutral path, no wrapping); "
                      "mass x body-mass ratio; PCSA x mass ratio / length ratio; pennation unchanged",
                      "register_landmarks": register_landmarks, "ik": static_lm.settings},
     }
-    model.settings["scaling"] = {k: report[k] for k in ("factors", "hip_centre_pelvis_m", "markerset", "specimen_mass_kg")}
+    model.settings["scaling"] = {k: report[k] for k in ("factors", "hip_centre_pelvis_m", "markerset", "specimen_mass_kg",
+                                                        "foot_flat")}
     return ScaledModel(model, placement, est, static_lm, static_all, report)
 
 
@@ -659,7 +733,10 @@ def report_markdown(report: dict) -> str:
               f"- in the marker set, not in the trial: {', '.join(report['markers_of_set_absent']) or 'none'}", ""]
     if report["notes"]:
         lines += ["## Notes", ""] + [f"- {n}" for n in report["notes"]] + [""]
-    lines += ["## Static pose (median, deg)", "", ", ".join(f"{k} {v:.1f}" for k, v in report["static_pose_deg"].items()), ""]
+    lines += ["## Static pose (median, deg)", "",
+              "feet set flat on the floor before registration (foot_flat)" if report.get("foot_flat") else
+              "as fitted to the landmark markers (foot_flat off)", "",
+              ", ".join(f"{k} {v:.1f}" for k, v in report["static_pose_deg"].items()), ""]
     return "\n".join(lines)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from tlem.errors import TlemError
@@ -23,7 +24,7 @@ def run(args) -> int:
         time_range = tuple(args.time)
     scaled = scale_model(trial, args.mass, args.height, args.markerset, time_range=time_range,
                          first_frames=args.first_frames, specimen_mass=args.specimen_mass,
-                         register_landmarks=not args.keep_landmarks)
+                         register_landmarks=not args.keep_landmarks, foot_flat=args.foot_flat)
     out = save_scaled(scaled, Path(args.out))
     r = scaled.report
     console.print(f"marker set [bold]{r['markerset']}[/bold] ({r['markerset_chosen']}); static frames: {r['static_frames']}")
@@ -59,5 +60,8 @@ def register(subparsers) -> None:
                    help="the specimen's body mass in kg for the muscle mass/PCSA ratios (default %(default)s)")
     p.add_argument("--keep-landmarks", action="store_true",
                    help="keep landmark markers on the scaled landmarks instead of registering them from the static trial")
+    p.add_argument("--foot-flat", action=argparse.BooleanOptionalAction, default=None,
+                   help="register the foot markers with the feet flat on the floor (default: yes for a standing "
+                        "trial, no when the first frames of a moving trial are used)")
     p.add_argument("-v", "--verbose", action="store_true", help="print the whole report")
     p.set_defaults(func=run)
