@@ -75,6 +75,66 @@ def table(rows) -> list[str]:
     return out
 
 
+OPENSIM_RUNS = ROOT / "docs" / "validation" / "opensim46"
+
+
+def opensim_section(result_a, ref, tref) -> list[str]:
+    """OpenSim 4.6's own IK under other set-ups (scripts/opensim_ik_crosscheck.py) against the reference."""
+    meta_file = OPENSIM_RUNS / "crosscheck.json"
+    if not meta_file.exists():
+        return ["### OpenSim's own IK under other set-ups", "",
+                f"(not available: run `scripts/opensim_ik_crosscheck.py` with OpenSim installed to write {meta_file})", ""]
+    import json
+    meta = json.loads(meta_file.read_text())
+    crit = [f"{b}_{s}" for b in CRITERION for s in ("r", "l")]
+    out = ["### OpenSim's own IK under other set-ups", "",
+           f"`scripts/opensim_ik_crosscheck.py` ran OpenSim {meta['opensim_version']}'s InverseKinematicsTool on the "
+           f"shipped scaled gait2392 model ({meta['model']}) and the same walking trial over "
+           f"{meta['span_s'][0]:g}-{meta['span_s'][1]:g} s, with subtalar and mtp locked at the reference's constant "
+           "values (subtalar 5.04° right, 15.12° left; mtp 0°) unless said otherwise. Set-ups: `uniform` (every marker "
+           "weight 1); `example-weights` (" + ", ".join(f"{k} {v:g}" for k, v in meta["example_weights"].items())
+           + f", the others 1: {meta['example_weights_source']}); `example-weights-subtalar-free`. "
+           "r / RMS difference after removing the mean offset (deg), each against the reference "
+           "`subject01_walk1_ik.mot`, and tlem's default (A) against each OpenSim run:", "",
+           "| coordinate | " + " | ".join(f"OpenSim `{k}` vs reference" for k in meta["setups"])
+           + " | tlem A vs reference | " + " | ".join(f"tlem A vs OpenSim `{k}`" for k in meta["setups"]) + " |",
+           "|---|" + "---|" * (2 * len(meta["setups"]) + 1)]
+    runs = {k: read_table(OPENSIM_RUNS / v["file"]) for k, v in meta["setups"].items()}
+    sel = (result_a.time >= tref[0] - 1e-9) & (result_a.time <= tref[-1] + 1e-9)
+
+    def stats(a, b):
+        d = a - b
+        return f"{np.corrcoef(a, b)[0, 1]:.3f} / {np.sqrt(np.mean((d - d.mean()) ** 2)):.1f}"
+
+    passes = {k: 0 for k in runs}
+    for c in crit:
+        sign = SIGN.get(c.rsplit("_", 1)[0], 1.0)
+        cells = []
+        for k, run in runs.items():
+            t = run.column("time")
+            a, b = run.column(c), np.interp(t, tref, ref.column(c))
+            cells.append(stats(a, b))
+            d = a - b
+            passes[k] += int(np.corrcoef(a, b)[0, 1] > 0.95 and np.sqrt(np.mean((d - d.mean()) ** 2)) < 5.0)
+        mine = np.degrees(result_a.coordinates[sel, result_a.coordinate_names.index(c)])
+        tt = result_a.time[sel]
+        cells.append(stats(mine, sign * np.interp(tt, tref, ref.column(c))))
+        for k, run in runs.items():
+            cells.append(stats(mine, sign * np.interp(tt, run.column("time"), run.column(c))))
+        out.append(f"| {c} | " + " | ".join(cells) + " |")
+    out += ["", "Criterion met by OpenSim's own runs against the reference: "
+            + ", ".join(f"`{k}` {v} of 8" for k, v in passes.items()) + ".", "",
+            "Foot motion against the foot markers themselves: each foot's rotation from the first frame, measured "
+            "model-free as the least-squares rigid rotation of its six markers, against the model's foot (tlem "
+            "default A; OpenSim `example-weights`), about the lab axes (r / RMS difference, deg):", "",
+            "| foot | axis | range of the markers (deg) | tlem | OpenSim |", "|---|---|---|---|---|"]
+    for side, axes in meta["foot_motion_vs_markers"].items():
+        for axis, v in axes.items():
+            out.append(f"| {side} | {axis} | {v['range_markers_deg']:.1f} | {v['tlem_r']:.3f} / {v['tlem_rms_deg']:.1f} | "
+                       f"{v['opensim_r']:.3f} / {v['opensim_rms_deg']:.1f} |")
+    return out + [""]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "docs" / "validation" / "inverse_kinematics.md"))
@@ -87,6 +147,7 @@ def main() -> None:
     static = read_trial(data("opensim-subject01/subject01_static.trc"))
     t0 = time.perf_counter()
     scaled = scale_model(static, 72.6, 1.80, "gait2392", time_range=(1.0, 2.0))
+    fitted_feet = scale_model(static, 72.6, 1.80, "gait2392", time_range=(1.0, 2.0), foot_flat=False)
     t_scale = time.perf_counter() - t0
     rep = scaled.report
     walk = prepare(read_trial(data("opensim-subject01/subject01_walk1.trc")))
@@ -98,9 +159,10 @@ def main() -> None:
     static_pose = rep["static_pose_deg"]
     lock = {f"subtalar_angle_{s}": np.radians(static_pose[f"subtalar_angle_{s}"]) for s in ("r", "l")}
     configs = {
-        "A. default of `tlem ik` and `tlem run`: 21 DOF free, joint ranges widened by 15° (`--limit-margin 15`)": ({}, 15.0),
-        "B. 21 DOF free within the model's joint limits (Boone & Azen active ranges, `--limit-margin 0`)": ({}, 0.0),
-        "C. as A, subtalar locked at its static-pose angle (as OpenSim's run locks subtalar and mtp)": (lock, 15.0),
+        "A. default of `tlem ik` and `tlem run`: 21 DOF free, joint ranges widened by 15° (`--limit-margin 15`)": ({}, 15.0, scaled),
+        "B. 21 DOF free within the model's joint limits (Boone & Azen active ranges, `--limit-margin 0`)": ({}, 0.0, scaled),
+        "C. as A, subtalar locked at its static-pose angle (as OpenSim's run locks subtalar and mtp)": (lock, 15.0, scaled),
+        "D. as A, foot markers registered in the static pose as fitted (`tlem scale --no-foot-flat`)": ({}, 15.0, fitted_feet),
     }
     md += ["## 1. subject01 (OpenSim example data)", "",
            f"Scaling (`tlem scale subject01_static.trc --mass 72.6 --height 1.80 --time 1 2`, marker set "
@@ -116,16 +178,22 @@ def main() -> None:
            f"- static pose, every marker after registration on its segment (OpenSim-style marker placement): RMS "
            f"{rep['static_residual_all_rms_mm']:.2f} mm. Small by construction: the markers are placed where the "
            "fitted static pose puts them; what is left is the scatter over the 60 static frames.",
-           f"- markers not used: {', '.join(rep['markers_unknown'])}", ""]
+           f"- markers not used: {', '.join(rep['markers_unknown'])}",
+           "- feet: " + next(n for n in rep["notes"] if n.startswith("feet flat")) + "; static pose after it: ankle "
+           f"{static_pose['ankle_angle_r']:.1f} / {static_pose['ankle_angle_l']:.1f}°, subtalar "
+           f"{static_pose['subtalar_angle_r']:.1f} / {static_pose['subtalar_angle_l']:.1f}° (right / left)", ""]
     summary = []
-    for label, (locked, margin) in configs.items():
-        ik = InverseKinematics(scaled.model, placement, locked=locked, limit_margin=np.radians(margin))
+    results = {}
+    for label, (locked, margin, sc) in configs.items():
+        pl = sc.placement.subset(names)
+        ik = InverseKinematics(sc.model, pl, locked=locked, limit_margin=np.radians(margin))
         t0 = time.perf_counter()
         result = ik.solve(measured, walk.markers.time)
         fps = len(result.time) / (time.perf_counter() - t0)
         rows, n, span = compare(result, ref, tref)
         crit = [x for x in rows if x["criterion"]]
         summary.append((label, rows))
+        results[label[0]] = result
         md += [f"### {label}", "",
                f"Walking trial: {len(result.time)} frames, {len(names)} markers; RMS marker residual per frame: "
                f"median {1000 * np.median(result.rms):.1f} mm, largest {1000 * np.max(result.rms):.1f} mm "
@@ -138,23 +206,42 @@ def main() -> None:
         md += table(rows)
         md += ["", f"Criterion (r > 0.95 and RMS difference < 5° for hip flexion, hip adduction, knee and ankle, "
                f"both sides): {sum(x['pass'] for x in crit)} of {len(crit)} met.", ""]
+    md += opensim_section(results["A"], ref, tref)
+    rows_of = {label[0]: {x["coordinate"]: x for x in rows} for label, rows in summary}
+    A, D = rows_of["A"], rows_of["D"]
     md += ["### Reading the comparison", "",
            "- The mean offsets come from the two models' different neutral postures and segment frames "
            "(TLEM 2.0: every segment frame parallel to the ISB pelvis frame in the neutral posture; gait2392: its own "
            "pelvis and foot frames); they are reported per coordinate above.",
+           "- Feet flat in the static pose (A against D): subject01 wears shoes, and the foot markers sit on the shoe "
+           "above the plantar landmarks they are mapped to. Fitted as they are, the static ankle sits at its 12.6° "
+           "dorsiflexion limit and every walking ankle angle inherits it (offset to OpenSim "
+           f"{D['ankle_angle_r']['offset_deg']:+.1f} / {D['ankle_angle_l']['offset_deg']:+.1f}°). With the feet set flat "
+           f"on the floor before the markers are registered the offset is {A['ankle_angle_r']['offset_deg']:+.1f} / "
+           f"{A['ankle_angle_l']['offset_deg']:+.1f}°; the correlations hardly change "
+           f"({D['ankle_angle_r']['r']:.3f} / {D['ankle_angle_l']['r']:.3f} -> {A['ankle_angle_r']['r']:.3f} / "
+           f"{A['ankle_angle_l']['r']:.3f}).",
            "- The joint limits of the model (Boone & Azen 1979 mean *active* ranges, tlem/build.py: hip extension "
-           "12.1°, ankle dorsiflexion 12.6°) are reached in walking: at terminal stance by the hip and in late stance "
-           "by the ankle, which body weight dorsiflexes passively beyond its active range. Configuration C shows "
-           "the angles with the ranges widened by 10°; passive ranges would suit inverse kinematics of gait better "
-           "(an open point for the skeleton).",
-           "- The ankle does not meet the correlation criterion in any configuration. The two models have different "
-           "talocrural and subtalar axes, the toe markers of this set sit on the shoe over plantar landmarks, and the "
-           "registered foot markers inherit the foot orientation of the static fit; which of these dominates is not "
-           "resolved. Left open.",
-           "- Hip adduction depends on the pelvis list. With equal marker weights (OpenSim's default, used here) it "
-           "meets the criterion; in a trial run during development with weights of 10 on the landmark markers "
-           "the pelvis followed its three markers more closely and r fell to 0.82/0.87, i.e. OpenSim's pelvis list "
-           "does not follow the ASIS markers closely either.", ""]
+           "12.1°, ankle dorsiflexion 12.6°) are reached in walking (B): at terminal stance by the hip and in late "
+           "stance by the ankle, which body weight dorsiflexes passively beyond its active range; the default widens "
+           "them by 15°. Passive ranges would suit inverse kinematics of gait better (an open point for the skeleton).",
+           "- The ankle does not meet the correlation criterion against the reference in any configuration. What the "
+           "OpenSim runs above show: (1) the reference depends on its set-up at this level: OpenSim itself, on the same "
+           "model and markers with uniform weights, reaches only the ankle correlations in the `uniform` column, and "
+           "the example weights bring it to the reference; (2) the physical foot motion is not the issue: the foot "
+           "pitch of both models follows the foot markers' own rotation with r 0.998 or more, and tlem's feet follow "
+           "the markers' roll and yaw more closely than gait2392's (the subtalar joint is free in tlem and locked in "
+           "OpenSim's run); (3) the ankle angle is the small difference of two large segment pitches (foot and "
+           "tibia, ranges near 90°), so differences of 1-2° in how each model spreads the marker misfit at push-off "
+           "(where the shoe bends at the toes and the rigid foot cannot fit heel and toe markers together) make "
+           "r fall below 0.95. Tried without success during development: OpenSim's example weights in tlem, heavier "
+           "or lighter foot, toe, heel, shank and thigh markers, a robust (Huber) marker loss, the gait2392 talocrural "
+           "axis in place of TLEM 2.0's, the subtalar locked, a subject-specific tibial torsion (the scaling report's "
+           f"tibial torsion: subject {rep['tibial_torsion_deg']['r']:.1f} / {rep['tibial_torsion_deg']['l']:.1f}°, "
+           f"TLEM 2.0 {rep['tibial_torsion_deg']['model']:.1f}°). Left open.",
+           "- Hip adduction depends on the pelvis list: with equal marker weights (used here) it meets the criterion "
+           "(narrowly on the right); with the heavier pelvis markers of OpenSim's example weights tlem's pelvis follows "
+           "its three markers more closely and r falls.", ""]
 
     # ---------------------------------------------------------------- gait-raw
     raw = read_trial(data("c3dorg-sample03/gait-raw.c3d"))

@@ -226,3 +226,21 @@ def test_foot_flat_recovers_the_static_ankle_of_shod_markers():
     for c in ("ankle_angle_r", "ankle_angle_l", "subtalar_angle_r", "subtalar_angle_l"):
         assert abs(flat["static_pose_deg"][c]) < 0.5, c
     assert any("feet flat" in n for n in flat["notes"])
+
+
+def test_tibial_torsion_is_measured_and_mirror_symmetric():
+    from tlem.scaling import torsion_angle
+    # right leg, y up, x forward, z lateral: the bimalleolar axis turned 20 deg external (lateral
+    # malleolus backwards) about the vertical shank
+    turn = np.radians(20.0)
+    ankle_lat = np.array([-0.03 * np.sin(turn), 0.0, 0.03 * np.cos(turn)])
+    assert torsion_angle(np.array([0, 0.4, 0.05]), np.array([0, 0.4, -0.05]), ankle_lat, -ankle_lat) == pytest.approx(20.0)
+    # a synthetic subject built from the model itself has the model's torsion on both sides
+    rng = np.random.default_rng(14)
+    factors, hip = truth_factors(width=1.0, femur=1.2, tibia=1.1, foot=1.0)
+    tt = scale_model(synthetic_static("gait2392", factors, hip, rng), 70.0, 1.75, "gait2392").report["tibial_torsion_deg"]
+    # (0.01 deg: the model value is the generic specimen's; femur and tibia factors that differ move the
+    # mid-epicondyle point relative to the malleoli a little)
+    assert tt["r"] == pytest.approx(tt["l"], abs=1e-9)
+    assert tt["r"] == pytest.approx(tt["model"], abs=0.01)
+    assert 20.0 < tt["model"] < 40.0  # TLEM 2.0's specimen: 31.8 deg

@@ -239,6 +239,44 @@ def _collect(markerset, ds: Dataset, measured: dict[str, np.ndarray]) -> Landmar
     return pts
 
 
+def torsion_angle(knee_lateral, knee_medial, ankle_lateral, ankle_medial) -> float:
+    """Tibial torsion (deg, + external): the angle from the knee's medio-lateral axis (medial to
+    lateral epicondyle) to the bimalleolar axis (medial to lateral malleolus), both projected on the
+    plane normal to the shank axis (mid-malleoli to mid-epicondyles), positive when the lateral
+    malleolus lies behind the medial one more than the lateral epicondyle does. Points (3,) m in one
+    frame with y up and x forward, of the right leg (mirror a left leg's points in z first)."""
+    axis = 0.5 * (knee_lateral + knee_medial) - 0.5 * (ankle_lateral + ankle_medial)
+    axis = axis / np.linalg.norm(axis)
+
+    def flat(v):
+        v = v - axis * (v @ axis)
+        return v / np.linalg.norm(v)
+
+    k, a = flat(knee_lateral - knee_medial), flat(ankle_lateral - ankle_medial)
+    return float(-np.degrees(np.arctan2(np.cross(k, a) @ axis, k @ a)))
+
+
+def tibial_torsion(pts: LandmarkPoints, ds: Dataset) -> dict:
+    """Tibial torsion of the subject (per side, from epicondyle and malleolus markers, median over
+    the static frames) and of the model in its neutral posture (:func:`torsion_angle`); {} when a
+    side lacks one of the four markers. Reported, not applied: TLEM 2.0's tibia keeps its own."""
+    names = ("femur:lateral_epicondyle", "femur:medial_epicondyle", "tibia:lateral_malleolus", "tibia:medial_malleolus")
+    origins = neutral_origins(ds)
+    model = [origins[k.split(":")[0]] + ds.landmarks[k.split(":")[0]][k.split(":")[1]] for k in names]
+    out = {}
+    for side in ("r", "l"):
+        keys = [f"{k.split(':')[0]}_{side}:{k.split(':')[1]}" for k in names]
+        if all(k in pts.subject for k in keys):
+            p = [np.nanmedian(pts.subject[k], axis=0) for k in keys]
+            if side == "l":
+                p = [MIRROR @ x for x in p]
+            if all(np.all(np.isfinite(x)) for x in p):
+                out[side] = torsion_angle(*p)
+    if out:
+        out["model"] = torsion_angle(*model)
+    return out
+
+
 def _neutral_point(origins: dict[str, np.ndarray], factors: dict, segment: str, side: str,
                    right_local: np.ndarray) -> np.ndarray:
     p = origins[segment] + _s(factors, segment) * right_local
@@ -686,6 +724,7 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
         "static_pose_marker_fit_deg": {c: float(np.degrees(v)) for c, v in
                                        zip(model.coordinate_names[3:], fitted_pose[3:])},
         "foot_flat": bool(foot_flat),
+        "tibial_torsion_deg": tibial_torsion(_collect(markerset, generic, measured), generic),
         "notes": notes,
         "settings": {"inertia": model.settings.get("inertia_regression"), "muscle_scaling":
                      "fibre and tendon slack length x element length ratio (straight-line neutral path, no wrapping); "
@@ -733,6 +772,12 @@ def report_markdown(report: dict) -> str:
               f"- in the marker set, not in the trial: {', '.join(report['markers_of_set_absent']) or 'none'}", ""]
     if report["notes"]:
         lines += ["## Notes", ""] + [f"- {n}" for n in report["notes"]] + [""]
+    tt = report.get("tibial_torsion_deg") or {}
+    if tt:
+        lines += ["## Tibial torsion (deg, + external; reported, not applied)", "",
+                  "bimalleolar against the epicondylar axis about the shank axis: "
+                  + ", ".join(f"{k} {v:.1f}" for k, v in tt.items() if k != "model")
+                  + f"; TLEM 2.0 (the specimen's landmarks): {tt['model']:.1f}", ""]
     lines += ["## Static pose (median, deg)", "",
               "feet set flat on the floor before registration (foot_flat)" if report.get("foot_flat") else
               "as fitted to the landmark markers (foot_flat off)", "",
