@@ -116,8 +116,8 @@ def main(argv=None):
               "walking at about 4 km/h.",
               f"- OpenSim's static optimisation + JointReaction for this trial (right hip, magnitude): peak "
               f"{os_bw.max():.0f} %BW at {os_time[np.argmax(os_bw)]:.2f} s.",
-              f"- tlem, IFDO + energy (the default): right hip peak {max(e_ifdo.contact_forces['hip_r_bw']):.0f} %BW; "
-              f"IDO + energy {max(e_ido.contact_forces['hip_r_bw']):.0f} %BW.",
+              f"- tlem, IFDO + energy (the default): right hip, largest over the whole trial (the table: over complete cycles) "
+              f"{max(e_ifdo.contact_forces['hip_r_bw']):.0f} %BW; IDO + energy {max(e_ido.contact_forces['hip_r_bw']):.0f} %BW.",
               "",
               "## Reserves (IFDO + energy): where the muscles cannot produce the measured moments", "",
               "| coordinate | largest reserve (N·m) | frames > 1 N·m |", "|---|---|---|"]
