@@ -13,6 +13,7 @@ from tlem.io.opensim import read_table
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
 from tlem.kinematics import InverseKinematics
+from tlem.pipeline import RunSettings
 from tlem.scaling import scale_model
 
 EXAMPLES = Path(tlem.__file__).parent / "data" / "examples"
@@ -32,7 +33,8 @@ def subject01():
                          time_range=(1.0, 2.0))
     walk = prepare(read_trial(example("opensim-subject01/subject01_walk1.trc")))
     names = [n for n in scaled.placement.names if n in walk.markers.names]
-    result = InverseKinematics(scaled.model, scaled.placement.subset(names)).solve(
+    margin = np.radians(RunSettings.ik_limit_margin_deg)  # as tlem ik and tlem run
+    result = InverseKinematics(scaled.model, scaled.placement.subset(names), limit_margin=margin).solve(
         np.stack([walk.markers[n] for n in names], axis=1), walk.markers.time)
     return scaled, result
 
@@ -88,3 +90,23 @@ def test_cli_scale_and_ik_on_gait_raw(tmp_path, capsys):
     assert main(["ik", str(c3d), "--model", str(tmp_path / "model"), "--out", str(tmp_path / "x"),
                  "--lock", "knee_angle_r=200"]) == 2
     assert "outside its range" in capsys.readouterr().err
+
+
+def test_subject01_ankle_and_knee_against_opensim_with_the_same_weights(subject01):
+    """OpenSim 4.6's IK of the same trial with uniform marker weights and its subtalar locked
+    (docs/validation/opensim46, written by scripts/opensim_ik_crosscheck.py): tlem's default IK
+    follows its knee and ankle angles (r > 0.99 and > 0.95, RMS about the mean offset < 3 deg)."""
+    run = Path(__file__).resolve().parents[1] / "docs" / "validation" / "opensim46" / "subject01_walk1_ik_uniform.mot"
+    if not run.exists():
+        pytest.skip("OpenSim cross-check run not present")
+    _, result = subject01
+    os_run = read_table(run)
+    t = os_run.column("time")
+    ok = (result.time >= t[0]) & (result.time <= t[-1])
+    for name, sign, r_min in (("knee_angle", -1.0, 0.99), ("ankle_angle", 1.0, 0.95)):
+        for side in ("r", "l"):
+            mine = np.degrees(result.coordinates[ok, result.coordinate_names.index(f"{name}_{side}")])
+            theirs = sign * np.interp(result.time[ok], t, os_run.column(f"{name}_{side}"))
+            d = mine - theirs
+            assert np.corrcoef(mine, theirs)[0, 1] > r_min, (name, side)
+            assert np.sqrt(np.mean((d - d.mean()) ** 2)) < 3.0, (name, side)

@@ -69,6 +69,7 @@ def run(args) -> int:
 
 def register(subparsers) -> None:
     from tlem.kinematics import DEFAULT_FLAG_MM
+    from tlem.pipeline import RunSettings
 
     p = subparsers.add_parser("ik", help="inverse kinematics: joint angles from markers (weighted least squares)")
     p.add_argument("trial", help="trial with markers (.trc, .c3d, .csv)")
@@ -82,7 +83,7 @@ def register(subparsers) -> None:
     p.add_argument("--end", type=float, default=None, help="last time to fit, s")
     p.add_argument("--lock", action="append", metavar="COORD=DEG",
                    help="hold a joint coordinate at a value, e.g. --lock subtalar_angle_r=0; repeatable")
-    p.add_argument("--limit-margin", type=float, default=15.0, metavar="DEG",
+    p.add_argument("--limit-margin", type=float, default=RunSettings.ik_limit_margin_deg, metavar="DEG",
                    help="widen every joint range by DEG on both sides (default %(default)s, as `tlem run`: the model's "
                         "Boone & Azen active ranges are exceeded in weight-bearing gait; 0 keeps them)")
     p.add_argument("--max-iterations", type=int, default=30, help="per frame (default %(default)s)")
