@@ -107,6 +107,7 @@ def opensim_section(result_a, ref, tref) -> list[str]:
         return f"{np.corrcoef(a, b)[0, 1]:.3f} / {np.sqrt(np.mean((d - d.mean()) ** 2)):.1f}"
 
     passes = {k: 0 for k in runs}
+    r_tlem_uniform = {}
     for c in crit:
         sign = SIGN.get(c.rsplit("_", 1)[0], 1.0)
         cells = []
@@ -120,10 +121,17 @@ def opensim_section(result_a, ref, tref) -> list[str]:
         tt = result_a.time[sel]
         cells.append(stats(mine, sign * np.interp(tt, tref, ref.column(c))))
         for k, run in runs.items():
-            cells.append(stats(mine, sign * np.interp(tt, run.column("time"), run.column(c))))
+            theirs = sign * np.interp(tt, run.column("time"), run.column(c))
+            cells.append(stats(mine, theirs))
+            if k == "uniform":
+                r_tlem_uniform[c] = float(np.corrcoef(mine, theirs)[0, 1])
         out.append(f"| {c} | " + " | ".join(cells) + " |")
     out += ["", "Criterion met by OpenSim's own runs against the reference: "
-            + ", ".join(f"`{k}` {v} of 8" for k, v in passes.items()) + ".", "",
+            + ", ".join(f"`{k}` {v} of 8" for k, v in passes.items()) + ". With uniform marker weights (tlem's weights for the pelvis and leg markers) "
+            "(`uniform`), OpenSim's ankle angles and tlem's agree: r "
+            f"{r_tlem_uniform['ankle_angle_r']:.3f} / {r_tlem_uniform['ankle_angle_l']:.3f} (right / left); their hip "
+            f"adduction then differs more (r {r_tlem_uniform['hip_adduction_r']:.3f} / "
+            f"{r_tlem_uniform['hip_adduction_l']:.3f}).", "",
             "Foot motion against the foot markers themselves: each foot's rotation from the first frame, measured "
             "model-free as the least-squares rigid rotation of its six markers, against the model's foot (tlem "
             "default A; OpenSim `example-weights`), about the lab axes (r / RMS difference, deg):", "",
