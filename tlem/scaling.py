@@ -498,8 +498,7 @@ def flat_feet(model, q_frames: np.ndarray) -> np.ndarray:
     import pinocchio as pin
     pm = model.pin_model
     data = pm.createData()
-    ds = getattr(model, "dataset", None)
-    normal = plantar_normal(ds) if ds is not None else np.array([0.0, 1.0, 0.0])
+    normal = plantar_normal(model.dataset)
     out = np.array(q_frames, float)
     for side in ("r", "l"):
         fid = pm.getFrameId(f"foot_{side}")
@@ -616,10 +615,12 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
     notes: list[str] = []
     pelvis_names = [n for n in used if markerset.markers[n].body == "pelvis"] or used
     excursion = _is_moving(trial, pelvis_names)
+    from_moving_trial = False
     if time_range is not None:
         sel = np.flatnonzero((time >= time_range[0] - 1e-9) & (time <= time_range[1] + 1e-9))
         how = f"frames from {time_range[0]:g} s to {time_range[1]:g} s"
     elif excursion > moving_threshold:
+        from_moving_trial = True
         sel = np.arange(min(first_frames, len(time)))
         how = (f"the first {len(sel)} frames (the pelvis markers move {excursion:.2f} m over the trial, so it is not "
                f"a static trial; no static trial was given)")
@@ -667,11 +668,10 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
 
     fitted_pose = np.median(static_lm.coordinates, axis=0)
     if foot_flat is None:
-        foot_flat = not how.startswith("the first")
+        foot_flat = not from_moving_trial
     if foot_flat:
         static_lm.q[:] = flat_feet(model, static_lm.q)
         static_lm.coordinates[:] = np.array([model.coordinates_of(q) for q in static_lm.q])
-        flat_pose = np.median(static_lm.coordinates, axis=0)
         ci = model.coordinate_names.index
         notes.append("feet flat in the static pose: ankle and subtalar angles set so that each foot's plantar plane "
                      "is horizontal before the markers are registered (the marker fit alone gave ankle "
