@@ -78,6 +78,40 @@ def table(rows) -> list[str]:
 OPENSIM_RUNS = ROOT / "docs" / "validation" / "opensim46"
 
 
+def static_misfit_split(scaled, static_trial) -> tuple[float, float, float]:
+    """RMS (mm) over the landmark markers of the static misfit (marker minus model landmark, plain
+    marker fit, first static frame) along the outward bone-surface normal at the landmark and
+    along the surface, and the ASIS markers' mean outward component."""
+    import pinocchio as pin
+    import trimesh
+
+    from tlem.markersets import landmark_point, load_markerset
+    from tlem.meshes import body_meshes
+
+    ms = load_markerset(scaled.report["markerset"])
+    fit = scaled.static_landmarks
+    pm, data = scaled.model.pin_model, scaled.model.pin_model.createData()
+    pin.framesForwardKinematics(pm, data, fit.q[0])
+    sel = np.flatnonzero((static_trial.markers.time >= 1.0 - 1e-9) & (static_trial.markers.time <= 2.0 + 1e-9))
+    normal, tangent, asis = [], [], []
+    for n in fit.marker_names:
+        spec = ms.markers[n]
+        mesh = trimesh.util.concatenate([trimesh.Trimesh(m.vertices, m.faces, process=False)
+                                         for m in body_meshes(scaled.model.dataset, spec.body)])
+        p = landmark_point(scaled.model.dataset, spec)
+        _, _, tri = trimesh.proximity.closest_point(mesh, p[None])
+        nrm = mesh.face_normals[tri[0]]
+        f = data.oMf[pm.getFrameId(spec.body)]
+        measured = np.nanmean(static_trial.markers[n][sel], axis=0)
+        r = f.rotation.T @ (measured - f.translation) - p
+        normal.append(r @ nrm)
+        tangent.append(np.linalg.norm(r - (r @ nrm) * nrm))
+        if n.endswith("ASIS"):
+            asis.append(r @ nrm)
+    rms = lambda x: float(1000 * np.sqrt(np.mean(np.square(x))))  # noqa: E731
+    return rms(normal), rms(tangent), float(1000 * np.mean(asis)) if asis else float("nan")
+
+
 def opensim_section(result_a, ref, tref) -> list[str]:
     """OpenSim 4.6's own IK under other set-ups (scripts/opensim_ik_crosscheck.py) against the reference."""
     meta_file = OPENSIM_RUNS / "crosscheck.json"
@@ -158,6 +192,7 @@ def main() -> None:
     fitted_feet = scale_model(static, 72.6, 1.80, "gait2392", time_range=(1.0, 2.0), foot_flat=False)
     t_scale = time.perf_counter() - t0
     rep = scaled.report
+    split = static_misfit_split(scaled, prepare(static))
     walk = prepare(read_trial(data("opensim-subject01/subject01_walk1.trc")))
     names = [n for n in scaled.placement.names if n in walk.markers.names]
     placement = scaled.placement.subset(names)
@@ -180,9 +215,12 @@ def main() -> None:
     md += ["", f"- hip centre (Harrington et al. 2007): ({', '.join(f'{1000 * x:.1f}' for x in rep['hip_centre_pelvis_m'])}) mm "
            "in the pelvis frame",
            f"- static pose, landmark markers on the scaled TLEM 2.0 landmarks (before registration): RMS "
-           f"{rep['static_residual_landmarks_rms_mm']:.1f} mm, max {rep['static_residual_landmarks_max_mm']:.1f} mm. "
-           "This is the distance of the skin markers from the scaled bony landmarks (marker radius, soft tissue, "
-           "toe markers on the shoe against plantar landmarks); it is not below 1 cm.",
+           f"{rep['static_residual_landmarks_rms_mm']:.1f} mm, max {rep['static_residual_landmarks_max_mm']:.1f} mm: "
+           "not below 1 cm. Split at each landmark into the part along the outward bone-surface normal (marker radius "
+           f"and soft tissue) and the part along the surface: RMS {split[0]:.1f} mm and {split[1]:.1f} mm; only the ASIS "
+           f"markers sit consistently outside the bone ({split[2]:.0f} mm). The misfit is mostly where the markers were "
+           "put on this subject against where the scaled specimen has its landmarks (and shoe markers against plantar "
+           "landmarks), which a thickness offset per marker would not remove.",
            f"- static pose, every marker after registration on its segment (OpenSim-style marker placement): RMS "
            f"{rep['static_residual_all_rms_mm']:.2f} mm. Small by construction: the markers are placed where the "
            "fitted static pose puts them; what is left is the scatter over the 60 static frames.",

@@ -532,7 +532,8 @@ class ScaledModel:
     model: the scaled :class:`tlem.build.TlemModel` (``settings["marker_placement"]`` holds the markers).
     placement: the model markers (landmark markers from the scaled dataset, cluster markers registered).
     estimate: the :class:`FactorEstimate`.
-    static_landmarks: IK of the static frames with the landmark markers only (the scaling residuals).
+    static_landmarks: IK of the static frames with the landmark markers only (the scaling residuals; the
+        plain marker fit, before the feet are set flat).
     static_all: IK of the static frames with every marker after registration.
     report: plain-data report (also written as report.json / report.md).
     """
@@ -669,9 +670,9 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
     fitted_pose = np.median(static_lm.coordinates, axis=0)
     if foot_flat is None:
         foot_flat = not from_moving_trial
+    q_register = static_lm.q  # the static poses the markers are registered in
     if foot_flat:
-        static_lm.q[:] = flat_feet(model, static_lm.q)
-        static_lm.coordinates[:] = np.array([model.coordinates_of(q) for q in static_lm.q])
+        q_register = flat_feet(model, static_lm.q)
         ci = model.coordinate_names.index
         notes.append("feet flat in the static pose: ankle and subtalar angles set so that each foot's plantar plane "
                      "is horizontal before the markers are registered (the marker fit alone gave ankle "
@@ -679,7 +680,7 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
                      + " deg, subtalar " + ", ".join(f"{s} {np.degrees(fitted_pose[ci(f'subtalar_angle_{s}')]):.1f}"
                                                      for s in "rl") + " deg)")
     reg_names = [n for n in used if markerset.markers[n].is_cluster or register_landmarks]
-    reg_pos = register(model, static_lm.q, np.stack([measured[n] for n in reg_names], axis=1),
+    reg_pos = register(model, q_register, np.stack([measured[n] for n in reg_names], axis=1),
                        [markerset.markers[n].body for n in reg_names]) if reg_names else np.zeros((0, 3))
     final_names, bodies, positions, weights, kinds = [], [], [], [], []
     for n in used:
@@ -693,7 +694,7 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
     placement = MarkerPlacement(tuple(final_names), tuple(bodies), np.array(positions), np.array(weights), tuple(kinds))
     model.settings["marker_placement"] = placement.to_dict()
     ik_all = InverseKinematics(model, placement)
-    static_all = ik_all.solve(np.stack([measured[n] for n in final_names], axis=1), time[sel], q0=static_lm.q[0])
+    static_all = ik_all.solve(np.stack([measured[n] for n in final_names], axis=1), time[sel], q0=q_register[0])
 
     def per_marker(result):
         with np.errstate(invalid="ignore"):
@@ -720,7 +721,8 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
         "landmark_markers": [n for n in final_names if n not in reg_names],
         "markers_unknown": unknown, "markers_empty_in_trial": empty, "markers_of_set_absent": absent,
         "static_pose_deg": {c: float(np.degrees(v)) for c, v in
-                            zip(model.coordinate_names[3:], np.median(static_lm.coordinates[:, 3:], axis=0))},
+                            zip(model.coordinate_names[3:],
+                                np.median([model.coordinates_of(q)[3:] for q in q_register], axis=0))},
         "static_pose_marker_fit_deg": {c: float(np.degrees(v)) for c, v in
                                        zip(model.coordinate_names[3:], fitted_pose[3:])},
         "foot_flat": bool(foot_flat),
