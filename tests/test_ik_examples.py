@@ -83,6 +83,8 @@ def test_cli_scale_and_ik_on_gait_raw(tmp_path, capsys):
     knee = mot.column("knee_angle_r")[:110]
     assert 50.0 < knee.max() < 75.0
     res = read_table(tmp_path / "ik" / "residuals.sto")
+    png = tmp_path / "ik" / "ik.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000  # a drawn figure
     assert np.nanmedian(res.column("rms")) < 0.015
     # bad input: a clear error, exit status 2
     assert main(["ik", str(c3d), "--model", str(tmp_path / "nothing"), "--out", str(tmp_path / "x")]) == 2

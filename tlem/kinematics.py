@@ -426,8 +426,9 @@ def placement_for_trial(model, marker_names, markerset=None) -> tuple[MarkerPlac
 
 
 def write_results(result: IKResult, out_dir, report: dict, flag_mm: float = DEFAULT_FLAG_MM):
-    """Write ``coordinates.mot``, ``residuals.sto``, ``marker_residuals.csv``, ``report.json`` and
-    ``report.md`` into ``out_dir`` atomically (temporary folder, then rename).
+    """Write ``coordinates.mot``, ``residuals.sto``, ``marker_residuals.csv``, ``report.json``,
+    ``report.md`` and ``ik.png`` (angles and residuals) into ``out_dir`` atomically (temporary
+    folder, then rename).
 
     ``coordinates.mot``: OpenSim names, degrees for angles, m for pelvis_tx/ty/tz; signs in the
     header (DESIGN §3). ``residuals.sto``: per frame RMS and max residual and per marker (m).
@@ -463,6 +464,8 @@ def write_results(result: IKResult, out_dir, report: dict, flag_mm: float = DEFA
         (tmp / "report.json").write_text(json.dumps(report, indent=1, default=lambda x: x.tolist()
                                                      if isinstance(x, np.ndarray) else x.item()))
         (tmp / "report.md").write_text(report_markdown(report))
+        from tlem.ik_plot import plot_ik
+        plot_ik(result, tmp / "ik.png", flag_mm)
     return out
 
 

@@ -63,7 +63,7 @@ def run(args) -> int:
                   f"{n / elapsed:.0f} frames/s")
     if left_out["not_in_model"]:
         console.print(f"markers not used: {', '.join(left_out['not_in_model'])}")
-    console.print(f"wrote {out} (coordinates.mot, residuals.sto, marker_residuals.csv, report.md)")
+    console.print(f"wrote {out} (coordinates.mot, residuals.sto, marker_residuals.csv, report.md, ik.png)")
     return 0
 
 
