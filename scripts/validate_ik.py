@@ -29,6 +29,7 @@ from tlem.io.opensim import read_table
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
 from tlem.kinematics import InverseKinematics
+from tlem.pipeline import RunSettings
 from tlem.scaling import scale_model
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -296,7 +297,7 @@ def main() -> None:
     prepared = prepare(raw)
     names2 = [n for n in hh.placement.names if n in prepared.markers.names
               and np.isfinite(prepared.markers[n]).any()]
-    ik2 = InverseKinematics(hh.model, hh.placement.subset(names2))
+    ik2 = InverseKinematics(hh.model, hh.placement.subset(names2), limit_margin=np.radians(RunSettings.ik_limit_margin_deg))
     res2 = ik2.solve(np.stack([prepared.markers[n] for n in names2], axis=1), prepared.markers.time)
     md += ["## 2. c3d.org sample 03, `gait-raw.c3d` (Helen Hayes markers)", "",
            f"- marker set chosen automatically: `{r2['markerset']}` ({r2['markerset_chosen']})",
