@@ -283,7 +283,10 @@ def main() -> None:
            "(where the shoe bends at the toes and the rigid foot cannot fit heel and toe markers together) make "
            "r fall below 0.95. Tried without success during development: OpenSim's example weights in tlem, heavier "
            "or lighter foot, toe, heel, shank and thigh markers, a robust (Huber) marker loss, the gait2392 talocrural "
-           "axis in place of TLEM 2.0's, the subtalar locked, a subject-specific tibial torsion (the scaling report's "
+           "axis in place of TLEM 2.0's, the subtalar locked, the hip centre moved to where gait2392 has it relative to "
+           "the pelvis markers (about 2 cm further back and 3 cm lower than Harrington's: hip adduction improves, the "
+           "left ankle does not reach 0.95, and the walking marker residual grows), a subject-specific tibial torsion "
+           "(the scaling report's "
            f"tibial torsion: subject {rep['tibial_torsion_deg']['r']:.1f} / {rep['tibial_torsion_deg']['l']:.1f}°, "
            f"TLEM 2.0 {rep['tibial_torsion_deg']['model']:.1f}°). Left open.",
            "- Hip adduction depends on the pelvis list: with equal marker weights (used here) it meets the criterion "
