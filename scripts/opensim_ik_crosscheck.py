@@ -121,6 +121,7 @@ def main() -> None:
     from tlem.io.prepare import prepare
     from tlem.io.read import read_trial
     from tlem.kinematics import InverseKinematics, kabsch
+    from tlem.pipeline import RunSettings
     from tlem.scaling import scale_model
 
     OUT.mkdir(parents=True, exist_ok=True)
@@ -128,9 +129,9 @@ def main() -> None:
 
     # foot motion: tlem (default IK) and OpenSim (example weights) against the foot markers
     scaled = scale_model(read_trial(SHARED / "subject01_static.trc"), 72.6, 1.80, "gait2392", time_range=(1.0, 2.0))
-    walk = prepare(read_trial(SHARED / "subject01_walk1.trc"))
+    walk = prepare(read_trial(SHARED / "subject01_walk1.trc"), cutoff={"markers": RunSettings.marker_cutoff_hz, "forces": None})
     names = [n for n in scaled.placement.names if n in walk.markers.names]
-    result = InverseKinematics(scaled.model, scaled.placement.subset(names), limit_margin=np.radians(15.0)).solve(
+    result = InverseKinematics(scaled.model, scaled.placement.subset(names), limit_margin=np.radians(RunSettings.ik_limit_margin_deg)).solve(
         np.stack([walk.markers[n] for n in names], axis=1), walk.markers.time)
     sel = np.flatnonzero((result.time >= SPAN[0] - 1e-9) & (result.time <= SPAN[1] + 1e-9))
     t_os, rot_os = opensim_body_rotations(osim, OUT / files["example-weights"], ("calcn_r", "calcn_l"))

@@ -194,7 +194,8 @@ def main() -> None:
     t_scale = time.perf_counter() - t0
     rep = scaled.report
     split = static_misfit_split(scaled, prepare(static))
-    walk = prepare(read_trial(data("opensim-subject01/subject01_walk1.trc")))
+    walk = prepare(read_trial(data("opensim-subject01/subject01_walk1.trc")),
+                   cutoff={"markers": RunSettings.marker_cutoff_hz, "forces": None})  # as tlem ik and tlem run
     names = [n for n in scaled.placement.names if n in walk.markers.names]
     placement = scaled.placement.subset(names)
     measured = np.stack([walk.markers[n] for n in names], axis=1)
@@ -297,7 +298,7 @@ def main() -> None:
     raw = read_trial(data("c3dorg-sample03/gait-raw.c3d"))
     hh = scale_model(raw, 75.0, None, None)
     r2 = hh.report
-    prepared = prepare(raw)
+    prepared = prepare(raw, cutoff={"markers": RunSettings.marker_cutoff_hz, "forces": None})
     names2 = [n for n in hh.placement.names if n in prepared.markers.names
               and np.isfinite(prepared.markers[n]).any()]
     ik2 = InverseKinematics(hh.model, hh.placement.subset(names2), limit_margin=np.radians(RunSettings.ik_limit_margin_deg))

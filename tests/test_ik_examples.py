@@ -31,7 +31,8 @@ def example(rel: str) -> Path:
 def subject01():
     scaled = scale_model(read_trial(example("opensim-subject01/subject01_static.trc")), 72.6, 1.80, "gait2392",
                          time_range=(1.0, 2.0))
-    walk = prepare(read_trial(example("opensim-subject01/subject01_walk1.trc")))
+    walk = prepare(read_trial(example("opensim-subject01/subject01_walk1.trc")),
+                   cutoff={"markers": RunSettings.marker_cutoff_hz, "forces": None})
     names = [n for n in scaled.placement.names if n in walk.markers.names]
     margin = np.radians(RunSettings.ik_limit_margin_deg)  # as tlem ik and tlem run
     result = InverseKinematics(scaled.model, scaled.placement.subset(names), limit_margin=margin).solve(

@@ -24,7 +24,9 @@ def run(args) -> int:
     if not Path(args.model).exists():
         raise TlemError("no such model folder (make one with `tlem scale`)", args.model)
     model = tlem.load_model(args.model)
-    trial = prepare(read_trial(args.trial))
+    if not (np.isfinite(args.marker_cutoff) and args.marker_cutoff >= 0):
+        raise TlemError(f"--marker-cutoff must be a frequency >= 0 Hz (0: no filter), not {args.marker_cutoff:g}")
+    trial = prepare(read_trial(args.trial), cutoff={"markers": args.marker_cutoff or None, "forces": None})
     if trial.markers is None:
         raise TlemError("the trial has no markers", args.trial)
     markerset = load_markerset(args.markerset, model.dataset) if args.markerset else None
@@ -86,5 +88,8 @@ def register(subparsers) -> None:
     p.add_argument("--limit-margin", type=float, default=RunSettings.ik_limit_margin_deg, metavar="DEG",
                    help="widen every joint range by DEG on both sides (default %(default)s, as `tlem run`: the model's "
                         "Boone & Azen active ranges are exceeded in weight-bearing gait; 0 keeps them)")
+    p.add_argument("--marker-cutoff", type=float, default=RunSettings.marker_cutoff_hz, metavar="HZ",
+                   help="low-pass cut-off of the markers, zero-lag Butterworth (default %(default)s Hz, as `tlem run`; "
+                        "0: unfiltered)")
     p.add_argument("--max-iterations", type=int, default=30, help="per frame (default %(default)s)")
     p.set_defaults(func=run)
