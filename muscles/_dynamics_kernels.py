@@ -24,18 +24,12 @@ disk like :mod:`muscles._kernels`.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
 __all__ = ["AVAILABLE", "ENABLED", "forward_kernel", "invert_kernel", "line_search_kernel"]
 
-try:  # pragma: no cover - depends on the environment
-    if os.environ.get("MUSCLES_NUMBA", "1").strip().lower() in ("0", "false", "no", "off"):
-        raise ImportError("disabled by MUSCLES_NUMBA")
-    import numba as _numba
-except Exception:  # ImportError, or a broken numba / llvmlite install
-    _numba = None
+from muscles._kernels import _numba  # the same numba detection (and MUSCLES_NUMBA switch) as the path kernels
 
 AVAILABLE = _numba is not None
 ENABLED = AVAILABLE

@@ -38,6 +38,7 @@ SHARED = ROOT.parent / "shared" / "data" / "gait"
 COMPARED = ["hip_flexion", "hip_adduction", "hip_rotation", "knee_angle", "ankle_angle"]
 CRITERION = ["hip_flexion", "hip_adduction", "knee_angle", "ankle_angle"]
 SIGN = {"knee_angle": -1.0}  # gait2392 knee_angle is negative in flexion
+STATIC_RANGE = (1.0, 2.0)  # s, the static frames of OpenSim's subject01 scale set-up
 
 
 def data(rel: str) -> Path:
@@ -79,7 +80,7 @@ def table(rows) -> list[str]:
 OPENSIM_RUNS = ROOT / "docs" / "validation" / "opensim46"
 
 
-def static_misfit_split(scaled, static_trial) -> tuple[float, float, float]:
+def static_misfit_split(scaled, static_trial, time_range) -> tuple[float, float, float]:
     """RMS (mm) over the landmark markers of the static misfit (marker minus model landmark, plain
     marker fit, first static frame) along the outward bone-surface normal at the landmark and
     along the surface, and the ASIS markers' mean outward component."""
@@ -93,7 +94,8 @@ def static_misfit_split(scaled, static_trial) -> tuple[float, float, float]:
     fit = scaled.static_landmarks
     pm, data = scaled.model.pin_model, scaled.model.pin_model.createData()
     pin.framesForwardKinematics(pm, data, fit.q[0])
-    sel = np.flatnonzero((static_trial.markers.time >= 1.0 - 1e-9) & (static_trial.markers.time <= 2.0 + 1e-9))
+    t = static_trial.markers.time
+    sel = np.flatnonzero((t >= time_range[0] - 1e-9) & (t <= time_range[1] + 1e-9))
     normal, tangent, asis = [], [], []
     for n in fit.marker_names:
         spec = ms.markers[n]
@@ -189,15 +191,14 @@ def main() -> None:
     # ---------------------------------------------------------------- subject01
     static = read_trial(data("opensim-subject01/subject01_static.trc"))
     t0 = time.perf_counter()
-    scaled = scale_model(static, 72.6, 1.80, "gait2392", time_range=(1.0, 2.0))
-    fitted_feet = scale_model(static, 72.6, 1.80, "gait2392", time_range=(1.0, 2.0), foot_flat=False)
+    scaled = scale_model(static, 72.6, 1.80, "gait2392", time_range=STATIC_RANGE)
+    fitted_feet = scale_model(static, 72.6, 1.80, "gait2392", time_range=STATIC_RANGE, foot_flat=False)
     t_scale = time.perf_counter() - t0
     rep = scaled.report
-    split = static_misfit_split(scaled, prepare(static))
+    split = static_misfit_split(scaled, prepare(static), STATIC_RANGE)
     walk = prepare(read_trial(data("opensim-subject01/subject01_walk1.trc")),
                    cutoff={"markers": RunSettings.marker_cutoff_hz, "forces": None})  # as tlem ik and tlem run
     names = [n for n in scaled.placement.names if n in walk.markers.names]
-    placement = scaled.placement.subset(names)
     measured = np.stack([walk.markers[n] for n in names], axis=1)
     ref = read_table(data("opensim-subject01/reference/subject01_walk1_ik.mot"))
     tref = ref.column("time")

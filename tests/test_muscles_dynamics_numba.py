@@ -26,8 +26,10 @@ def both(fn, monkeypatch):
 
 
 def u_tol(e0, a0):
-    # the switch root find loses O(eps/|e0 - a0|) in u for nearly level states (muscles.dynamics
-    # LEVEL_TOL); both paths agree to round-off amplified by that conditioning
+    # the switching-time root find stops at |residual| <= 1e-13 in activation (muscles.dynamics),
+    # which resolves u only to about 1e-13 / (da1/du), 1e-12 for da1/du ~ 0.1: two paths of equal
+    # iterations may stop on iterates that far apart (subject01: 1.3e-12 at u = 0.94), hence the
+    # 1e-11 floor; nearly level states lose O(eps/|e0 - a0|) more (LEVEL_TOL)
     return 1e-11 + 1e2 * EPS / np.maximum(np.abs(e0 - a0), LEVEL_TOL)
 
 

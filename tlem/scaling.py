@@ -330,6 +330,7 @@ class FactorEstimate:
     hip_centre: (3,) m, right hip centre in the (scaled) pelvis frame (regression).
     measurements: list of dicts (name, side, subject_m, model_m, factor, segments, points).
     hip_centres_subject: side -> (n, 3) m, regression hip centres in the world per static frame.
+    points: the landmark points the measurements were taken from.
     """
 
     factors: dict[str, np.ndarray]
@@ -337,6 +338,7 @@ class FactorEstimate:
     measurements: list[dict]
     hip_centres_subject: dict[str, np.ndarray]
     notes: list[str]
+    points: LandmarkPoints
 
 
 def estimate_factors(markerset, measured: dict[str, np.ndarray], ds: Dataset) -> FactorEstimate:
@@ -463,7 +465,7 @@ def estimate_factors(markerset, measured: dict[str, np.ndarray], ds: Dataset) ->
                          "the model is symmetric and uses their mean")
     factors["patella"] = factors.get("femur", np.ones(3)).copy()
     factors["talus"] = factors.get("foot", np.ones(3)).copy()
-    return FactorEstimate(factors, hip, meas, hips, notes)
+    return FactorEstimate(factors, hip, meas, hips, notes, pts)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -726,7 +728,7 @@ def scale_model(trial, mass: float, height: float | None = None, markerset=None,
         "static_pose_marker_fit_deg": {c: float(np.degrees(v)) for c, v in
                                        zip(model.coordinate_names[3:], fitted_pose[3:])},
         "foot_flat": bool(foot_flat),
-        "tibial_torsion_deg": tibial_torsion(_collect(markerset, generic, measured), generic),
+        "tibial_torsion_deg": tibial_torsion(est.points, generic),
         "notes": notes,
         "settings": {"inertia": model.settings.get("inertia_regression"), "muscle_scaling":
                      "fibre and tendon slack length x element length ratio (straight-line neutral path, no wrapping); "
