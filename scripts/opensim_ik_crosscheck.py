@@ -12,6 +12,13 @@ over 0.5-2.5 s, in three set-ups:
    OpenSim Moco's marker-tracking example ("Set marker weights to match IK task weights": Top.Head,
    R/L.ASIS and V.Sacral 3; R/L.Heel and R/L.Toe.Tip 2; the others 1).
 3. ``example-weights-subtalar-free``: as 2, with the subtalar joints free (mtp still locked).
+4. ``example-weights-no-toe-markers``: as 2, without the Toe.Med and Toe.Lat markers (the trial file
+   lists them after the arm markers, as if added later; the reference may not have used them).
+
+It also writes each foot's and tibia's sagittal rotation along the reference motion and along each
+run (``segment_pitch.csv``): the body's rotation from its pose at the first compared frame, its
+component about the lab's mediolateral axis (z), in degrees. This depends on neither model's
+segment-frame definitions, so tlem's segments can be set against gait2392's.
 
 It also compares the foot motion of tlem's IK (default settings) and of OpenSim's run 2 with the
 foot markers themselves: each foot's rotation from the first compared frame is measured model-free
@@ -42,15 +49,18 @@ LOCKED_DEG = {"subtalar_angle_r": 5.04, "subtalar_angle_l": 15.12, "mtp_angle_r"
 # "Set marker weights to match IK task weights."
 EXAMPLE_WEIGHTS = {"Top.Head": 3.0, "R.ASIS": 3.0, "L.ASIS": 3.0, "V.Sacral": 3.0,
                    "R.Heel": 2.0, "R.Toe.Tip": 2.0, "L.Heel": 2.0, "L.Toe.Tip": 2.0}
-SETUPS = {
-    "uniform": ({}, True),
-    "example-weights": (EXAMPLE_WEIGHTS, True),
-    "example-weights-subtalar-free": (EXAMPLE_WEIGHTS, False),
+TOE_MARKERS = ("R.Toe.Med", "R.Toe.Lat", "L.Toe.Med", "L.Toe.Lat")
+SETUPS = {  # name: (weights, subtalar locked, markers left out)
+    "uniform": ({}, True, ()),
+    "example-weights": (EXAMPLE_WEIGHTS, True, ()),
+    "example-weights-subtalar-free": (EXAMPLE_WEIGHTS, False, ()),
+    "example-weights-no-toe-markers": (EXAMPLE_WEIGHTS, True, TOE_MARKERS),
 }
+PITCH_BODIES = ("tibia_r", "calcn_r", "tibia_l", "calcn_l")
 FOOT_MARKERS = ("Heel", "Toe.Tip", "Toe.Med", "Toe.Lat", "Midfoot.Sup", "Midfoot.Lat")
 
 
-def run_opensim(osim, setup: str, weights: dict, lock_subtalar: bool) -> Path:
+def run_opensim(osim, setup: str, weights: dict, lock_subtalar: bool, left_out=()) -> Path:
     model = osim.Model(str(SHARED / "opensim" / "subject01_simbody.osim"))
     coords = model.getCoordinateSet()
     for name, value in LOCKED_DEG.items():
@@ -70,7 +80,7 @@ def run_opensim(osim, setup: str, weights: dict, lock_subtalar: bool) -> Path:
     for i in range(markers.getSize()):
         task = osim.IKMarkerTask()
         task.setName(markers.get(i).getName())
-        task.setApply(True)
+        task.setApply(markers.get(i).getName() not in left_out)
         task.setWeight(weights.get(markers.get(i).getName(), 1.0))
         tasks.cloneAndAppend(task)
     out = OUT / f"subject01_walk1_ik_{setup}.mot"
@@ -103,6 +113,11 @@ def opensim_body_rotations(osim, mot: Path, bodies) -> tuple[np.ndarray, dict]:
     return time, out
 
 
+def sagittal_pitch_deg(rot: np.ndarray) -> np.ndarray:
+    """(n,) deg: the z (lab mediolateral) component of the rotation from the first frame."""
+    return rotation_increments_deg(rot)[:, 2]
+
+
 def rotation_increments_deg(rot: np.ndarray) -> np.ndarray:
     """(n, 3) rotation vectors (deg, lab axes) of R_k R_0^T."""
     from scipy.spatial.transform import Rotation
@@ -125,7 +140,20 @@ def main() -> None:
     from tlem.scaling import scale_model
 
     OUT.mkdir(parents=True, exist_ok=True)
-    files = {s: run_opensim(osim, s, w, lock).name for s, (w, lock) in SETUPS.items()}
+    files = {s: run_opensim(osim, s, w, lock, left).name for s, (w, lock, left) in SETUPS.items()}
+
+    # sagittal rotation of the tibiae and feet along the reference and along each run
+    ref_mot = SHARED / "reference" / "subject01_walk1_ik.mot"
+    t_ref, rot_ref = opensim_body_rotations(osim, ref_mot, PITCH_BODIES)
+    keep = (t_ref >= SPAN[0] - 1e-9) & (t_ref <= SPAN[1] + 1e-9)
+    columns = {"time": t_ref[keep]}
+    for source, mot in (("reference", ref_mot), *((k, OUT / f) for k, f in files.items())):
+        t, rot = opensim_body_rotations(osim, mot, PITCH_BODIES)
+        k = [int(np.argmin(np.abs(t - x))) for x in columns["time"]]
+        for b in PITCH_BODIES:
+            columns[f"{source}:{b}"] = sagittal_pitch_deg(rot[b][k])
+    np.savetxt(OUT / "segment_pitch.csv", np.column_stack(list(columns.values())), delimiter=",", fmt="%.6f",
+               header=",".join(columns), comments="")
 
     # foot motion: tlem (default IK) and OpenSim (example weights) against the foot markers
     scaled = scale_model(read_trial(SHARED / "subject01_static.trc"), 72.6, 1.80, "gait2392", time_range=(1.0, 2.0))
@@ -159,8 +187,12 @@ def main() -> None:
             "trial": "subject01_walk1.trc", "span_s": list(SPAN), "locked_deg": LOCKED_DEG,
             "example_weights": EXAMPLE_WEIGHTS, "example_weights_source":
             "OpenSim Moco marker-tracking examples on subject01: 'Set marker weights to match IK task weights'",
-            "setups": {s: {"file": files[s], "subtalar_locked": lock, "weights": "uniform" if not w else "example"}
-                       for s, (w, lock) in SETUPS.items()},
+            "setups": {s: {"file": files[s], "subtalar_locked": lock, "weights": "uniform" if not w else "example",
+                           "markers_left_out": list(left)}
+                       for s, (w, lock, left) in SETUPS.items()},
+            "segment_pitch": {"file": "segment_pitch.csv", "bodies": list(PITCH_BODIES), "definition":
+                              "deg, z (lab mediolateral) component of the rotation vector of R(t) R(t0)^T, t0 = "
+                              f"{SPAN[0]:g} s"},
             "foot_motion_vs_markers": foot}
     (OUT / "crosscheck.json").write_text(json.dumps(meta, indent=1) + "\n")
     print(f"wrote {OUT}")

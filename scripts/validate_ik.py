@@ -6,9 +6,13 @@
    (``reference/subject01_walk1_ik.mot``): Pearson correlation and RMS difference after removing
    the mean offset, over the span where both exist. gait2392 signs: knee_angle is negative in
    flexion (negated here); hip flexion, adduction, rotation and ankle dorsiflexion are positive in
-   both. Two IK configurations: the default (all 21 DOF free within the joint limits) and with the
-   subtalar joints locked at their static-pose angle, as OpenSim's subject01 run locks subtalar
-   and mtp (constant 5.04° and 15.12° in its output).
+   both. IK configurations: A the default of ``tlem ik``; B within the model's joint limits; C the
+   subtalar joints locked at their static-pose angle, as OpenSim's subject01 run locks subtalar and
+   mtp (constant 5.04° and 15.12° in its output); D without feet flat in the static pose; E as C
+   with OpenSim's example IK weights and without the Toe.Med/Toe.Lat markers (the reference's set-up
+   as far as it can be inferred). With the OpenSim runs of ``scripts/opensim_ik_crosscheck.py``
+   (``docs/validation/opensim46``): the same comparison for OpenSim itself, and the tibia and foot
+   sagittal rotations of both models against the reference's.
 2. c3d.org sample 03 ``gait-raw.c3d`` (Helen Hayes markers, no static trial): scaled from its first
    frames, then IK (body mass not in the file: 75 kg assumed for the inertia only).
 
@@ -28,9 +32,11 @@ import tlem
 from tlem.io.opensim import read_table
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
-from tlem.kinematics import InverseKinematics
+from tlem.kinematics import InverseKinematics, MarkerPlacement, segment_rotations
 from tlem.pipeline import RunSettings
 from tlem.scaling import scale_model
+
+from opensim_ik_crosscheck import EXAMPLE_WEIGHTS, TOE_MARKERS  # noqa: E402  (scripts/ is on the path)
 
 ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = Path(tlem.__file__).parent / "data" / "examples"
@@ -180,6 +186,75 @@ def opensim_section(result_a, ref, tref) -> list[str]:
     return out + [""]
 
 
+def sagittal_pitch_deg(rot: np.ndarray) -> np.ndarray:
+    """(n,) deg: z (lab mediolateral) component of the rotation vector of R_k R_0^T (as the cross-check)."""
+    from scipy.spatial.transform import Rotation
+    return np.degrees(Rotation.from_matrix(np.einsum("kij,lj->kil", rot, rot[0])).as_rotvec()[:, 2])
+
+
+def ankle_decomposition_section(results: dict, ref, tref) -> tuple[list[str], dict]:
+    """Where tlem's and the reference's ankle angles part: tibia pitch, foot pitch, their difference.
+
+    ``results``: configuration letter -> (IKResult, the model it ran on). Returns the Markdown
+    lines and the correlations, ``r[(who, side, quantity)]`` (who: a letter or an OpenSim set-up).
+    """
+    pitch_file = OPENSIM_RUNS / "segment_pitch.csv"
+    if not pitch_file.exists():
+        return [], {}
+    import json
+    meta = json.loads((OPENSIM_RUNS / "crosscheck.json").read_text())
+    cols = np.genfromtxt(pitch_file, delimiter=",", names=True, deletechars="")
+    t = cols["time"]
+    shown = ["uniform", "example-weights", "example-weights-no-toe-markers"]
+    runs = {k: read_table(OPENSIM_RUNS / meta["setups"][k]["file"]) for k in shown}
+
+    corr = {}
+
+    def stats(who, side, quantity, a, b):
+        d = a - b
+        corr[(who, side, quantity)] = float(np.corrcoef(a, b)[0, 1])
+        return f"{corr[(who, side, quantity)]:.3f} / {np.sqrt(np.mean((d - d.mean()) ** 2)):.2f}"
+
+    tlem = {}
+    for key, (result, model) in results.items():
+        sel = (result.time >= t[0] - 1e-9) & (result.time <= t[-1] + 1e-9)
+        if not np.allclose(result.time[sel], t, atol=1e-6):
+            raise SystemExit(f"the frames of {pitch_file} are not the walking trial's")
+        rot = segment_rotations(model, result.q[sel], ("tibia_r", "foot_r", "tibia_l", "foot_l"))
+        tlem[key] = {"rot": rot, "result": result, "sel": sel}
+    out = ["### Where the ankle angles part: tibia and foot", "",
+           "The reference's ankle angle is, to r 0.9999, the foot's sagittal rotation minus the tibia's (gait2392's "
+           "subtalar is locked, so its ankle joint carries all of the foot's motion on the tibia). Each segment's "
+           "sagittal rotation is measured the same way in both models, independent of their segment frames: its "
+           "rotation from the pose at 0.5 s, the component about the lab's mediolateral axis "
+           f"(`{pitch_file.name}`, OpenSim's bodies computed by `scripts/opensim_ik_crosscheck.py`). r / RMS difference "
+           "after removing the mean offset (deg), against the reference:", "",
+           "| side | quantity | tlem A | tlem E | " + " | ".join(f"OpenSim `{k}`" for k in shown) + " |",
+           "|---|---|---|---|" + "---|" * len(shown)]
+    for side in ("r", "l"):
+        ref_tib, ref_foot = cols[f"reference:tibia_{side}"], cols[f"reference:calcn_{side}"]
+        ref_ankle = np.interp(t, tref, ref.column(f"ankle_angle_{side}"))
+        rows = {"tibia pitch": [], "foot pitch": [], "foot − tibia pitch": [], "ankle coordinate": []}
+        for key in ("A", "E"):
+            rot, result, sel = tlem[key]["rot"], tlem[key]["result"], tlem[key]["sel"]
+            tib, foot = sagittal_pitch_deg(rot[f"tibia_{side}"]), sagittal_pitch_deg(rot[f"foot_{side}"])
+            ankle = np.degrees(result.coordinates[sel, result.coordinate_names.index(f"ankle_angle_{side}")])
+            for q, a, b in (("tibia pitch", tib, ref_tib), ("foot pitch", foot, ref_foot),
+                            ("foot − tibia pitch", foot - tib, ref_foot - ref_tib), ("ankle coordinate", ankle, ref_ankle)):
+                rows[q].append(stats(key, side, q, a, b))
+        for k in shown:
+            tib, foot = cols[f"{k}:tibia_{side}"], cols[f"{k}:calcn_{side}"]
+            ankle = np.interp(t, runs[k].column("time"), runs[k].column(f"ankle_angle_{side}"))
+            for q, a, b in (("tibia pitch", tib, ref_tib), ("foot pitch", foot, ref_foot),
+                            ("foot − tibia pitch", foot - tib, ref_foot - ref_tib), ("ankle coordinate", ankle, ref_ankle)):
+                rows[q].append(stats(k, side, q, a, b))
+        out += [f"| {side} | {q} | " + " | ".join(v) + " |" for q, v in rows.items()]
+    check = np.corrcoef(cols["reference:calcn_r"] - cols["reference:tibia_r"],
+                        np.interp(t, tref, ref.column("ankle_angle_r")))[0, 1]
+    out += ["", f"(Reference ankle angle against its own foot − tibia pitch: r {check:.5f} on the right.)", ""]
+    return out, corr
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "docs" / "validation" / "inverse_kinematics.md"))
@@ -204,11 +279,13 @@ def main() -> None:
     tref = ref.column("time")
     static_pose = rep["static_pose_deg"]
     lock = {f"subtalar_angle_{s}": np.radians(static_pose[f"subtalar_angle_{s}"]) for s in ("r", "l")}
-    configs = {
-        "A. default of `tlem ik` and `tlem run`: 21 DOF free, joint ranges widened by 15° (`--limit-margin 15`)": ({}, 15.0, scaled),
-        "B. 21 DOF free within the model's joint limits (Boone & Azen active ranges, `--limit-margin 0`)": ({}, 0.0, scaled),
-        "C. as A, subtalar locked at its static-pose angle (as OpenSim's run locks subtalar and mtp)": (lock, 15.0, scaled),
-        "D. as A, foot markers registered in the static pose as fitted (`tlem scale --no-foot-flat`)": ({}, 15.0, fitted_feet),
+    configs = {  # label: (locked, margin deg, scaled model, marker weights, markers left out)
+        "A. default of `tlem ik` and `tlem run`: 21 DOF free, joint ranges widened by 15° (`--limit-margin 15`)": ({}, 15.0, scaled, {}, ()),
+        "B. 21 DOF free within the model's joint limits (Boone & Azen active ranges, `--limit-margin 0`)": ({}, 0.0, scaled, {}, ()),
+        "C. as A, subtalar locked at its static-pose angle (as OpenSim's run locks subtalar and mtp)": (lock, 15.0, scaled, {}, ()),
+        "D. as A, foot markers registered in the static pose as fitted (`tlem scale --no-foot-flat`)": ({}, 15.0, fitted_feet, {}, ()),
+        "E. as C, with OpenSim's example IK weights and without the Toe.Med and Toe.Lat markers (the reference's set-up "
+        "as far as it can be inferred, see below)": (lock, 15.0, scaled, EXAMPLE_WEIGHTS, TOE_MARKERS),
     }
     md += ["## 1. subject01 (OpenSim example data)", "",
            f"Scaling (`tlem scale subject01_static.trc --mass 72.6 --height 1.80 --time 1 2`, marker set "
@@ -233,18 +310,21 @@ def main() -> None:
            f"{static_pose['subtalar_angle_r']:.1f} / {static_pose['subtalar_angle_l']:.1f}° (right / left)", ""]
     summary = []
     results = {}
-    for label, (locked, margin, sc) in configs.items():
-        pl = sc.placement.subset(names)
+    for label, (locked, margin, sc, weights, left_out) in configs.items():
+        used = [i for i, n in enumerate(names) if n not in left_out]
+        pl = sc.placement.subset([names[i] for i in used])
+        pl = MarkerPlacement(pl.names, pl.bodies, pl.positions,
+                             np.array([weights.get(n, w) for n, w in zip(pl.names, pl.weights)]), pl.kinds)
         ik = InverseKinematics(sc.model, pl, locked=locked, limit_margin=np.radians(margin))
         t0 = time.perf_counter()
-        result = ik.solve(measured, walk.markers.time)
+        result = ik.solve(measured[:, used], walk.markers.time)
         fps = len(result.time) / (time.perf_counter() - t0)
         rows, n, span = compare(result, ref, tref)
         crit = [x for x in rows if x["criterion"]]
         summary.append((label, rows))
-        results[label[0]] = result
+        results[label[0]] = (result, sc.model)
         md += [f"### {label}", "",
-               f"Walking trial: {len(result.time)} frames, {len(names)} markers; RMS marker residual per frame: "
+               f"Walking trial: {len(result.time)} frames, {len(used)} markers; RMS marker residual per frame: "
                f"median {1000 * np.median(result.rms):.1f} mm, largest {1000 * np.max(result.rms):.1f} mm "
                f"({'every frame below 2 cm' if np.max(result.rms) < 0.02 else 'NOT every frame below 2 cm'}); "
                f"largest single-marker residual {1000 * np.max(result.max):.1f} mm; {fps:.0f} frames/s. "
@@ -255,9 +335,11 @@ def main() -> None:
         md += table(rows)
         md += ["", f"Criterion (r > 0.95 and RMS difference < 5° for hip flexion, hip adduction, knee and ankle, "
                f"both sides): {sum(x['pass'] for x in crit)} of {len(crit)} met.", ""]
-    md += opensim_section(results["A"], ref, tref)
+    md += opensim_section(results["A"][0], ref, tref)
+    lines, seg_r = ankle_decomposition_section({k: results[k] for k in ("A", "E")}, ref, tref)
+    md += lines
     rows_of = {label[0]: {x["coordinate"]: x for x in rows} for label, rows in summary}
-    A, D = rows_of["A"], rows_of["D"]
+    A, D, E = rows_of["A"], rows_of["D"], rows_of["E"]
     md += ["### Reading the comparison", "",
            "- The mean offsets come from the two models' different neutral postures and segment frames "
            "(TLEM 2.0: every segment frame parallel to the ISB pelvis frame in the neutral posture; gait2392: its own "
@@ -274,21 +356,31 @@ def main() -> None:
            "12.1°, ankle dorsiflexion 12.6°) are reached in walking (B): at terminal stance by the hip and in late "
            "stance by the ankle, which body weight dorsiflexes passively beyond its active range; the default widens "
            "them by 15°. Passive ranges would suit inverse kinematics of gait better (an open point for the skeleton).",
-           "- The ankle does not meet the correlation criterion against the reference in any configuration. What the "
-           "OpenSim runs above show: (1) the reference depends on its set-up at this level: OpenSim itself, on the same "
-           "model and markers with uniform weights, reaches only the ankle correlations in the `uniform` column, and "
-           "the example weights bring it to the reference; (2) the physical foot motion is not the issue: the foot "
-           "pitch of both models follows the foot markers' own rotation with r 0.998 or more, and tlem's feet follow "
-           "the markers' roll and yaw more closely than gait2392's (the subtalar joint is free in tlem and locked in "
-           "OpenSim's run); (3) the ankle angle is the small difference of two large segment pitches (foot and "
-           "tibia, ranges near 90°), so differences of 1-2° in how each model spreads the marker misfit at push-off "
-           "(where the shoe bends at the toes and the rigid foot cannot fit heel and toe markers together) make "
-           "r fall below 0.95. Tried without success during development: OpenSim's example weights in tlem, heavier "
-           "or lighter foot, toe, heel, shank and thigh markers, a robust (Huber) marker loss, the gait2392 talocrural "
-           "axis in place of TLEM 2.0's, the subtalar locked, the hip centre moved to where gait2392 has it relative to "
-           "the pelvis markers (about 2 cm further back and 3 cm lower than Harrington's: hip adduction improves, the "
-           "left ankle does not reach 0.95, and the walking marker residual grows), a subject-specific tibial torsion "
-           "(the scaling report's "
+           "- The ankle does not meet the correlation criterion against the reference with tlem's defaults (A), nor in any "
+           f"other configuration (best: E, r {E['ankle_angle_r']['r']:.3f} / {E['ankle_angle_l']['r']:.3f}). What the "
+           "OpenSim runs and the segment table above show: (1) the segments themselves agree: tlem's tibia and foot "
+           "follow the reference's sagittal rotation" + (" with r {:.3f} or more".format(min(
+               seg_r[("A", s, q)] for s in ("r", "l") for q in ("tibia pitch", "foot pitch"))) if seg_r else "")
+           + " and RMS differences of 1-2°; the ankle angle is "
+           "the small difference of these two large rotations (ranges near 90° for the foot), so 1-2° in how each model "
+           "spreads the marker misfit (most at push-off, where the shoe bends at the toes and a rigid foot cannot fit the "
+           "heel and toe markers together) is enough to take r below 0.95; (2) the reference depends on its set-up at "
+           "exactly this level: OpenSim 4.6 on the reference's own model and markers with uniform weights misses the "
+           "ankle criterion too" + (", and on the like-for-like foot − tibia rotation it is further from the reference "
+           "than tlem (r {:.3f} / {:.3f} against {:.3f} / {:.3f})".format(
+               *(seg_r[(w, s, "foot − tibia pitch")] for w in ("uniform", "A") for s in ("r", "l"))) if seg_r else "")
+           + "; OpenSim reaches the reference (r 0.97 or more) only with the heel "
+           "and toe-tip markers weighted up, best also without the Toe.Med and Toe.Lat markers, which the trial file "
+           "lists after the arm markers as if added later. The reference's IK set-up file (`subject01_Setup_IK.xml` of "
+           "opensim-models) is not among the shared data, so its weights are inferred, not known; (3) tlem's feet follow "
+           "the markers' own roll and yaw more closely than gait2392's (the subtalar joint is free in tlem and locked in "
+           "OpenSim's run). Tried without success during development: OpenSim's example weights in tlem, heavier or "
+           "lighter foot, toe, heel, shank and thigh markers, weights from each marker's residual scatter (iterated; the "
+           "heel and toe-tip markers, the noisiest foot markers, lose weight and the ankle moves away from the "
+           "reference), a robust (Huber) marker loss, the gait2392 talocrural axis in place of TLEM 2.0's, the subtalar "
+           "locked, the hip centre moved to where gait2392 has it relative to the pelvis markers (about 2 cm further back "
+           "and 3 cm lower than Harrington's: hip adduction improves, the left ankle does not reach 0.95, and the walking "
+           "marker residual grows), a subject-specific tibial torsion (the scaling report's "
            f"tibial torsion: subject {rep['tibial_torsion_deg']['r']:.1f} / {rep['tibial_torsion_deg']['l']:.1f}°, "
            f"TLEM 2.0 {rep['tibial_torsion_deg']['model']:.1f}°). Left open.",
            "- Hip adduction depends on the pelvis list: with equal marker weights (used here) it meets the criterion "

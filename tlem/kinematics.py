@@ -376,6 +376,19 @@ def register(model, q_frames: np.ndarray, measured: np.ndarray, bodies) -> np.nd
         return out / count[:, None]
 
 
+def segment_rotations(model, q_frames: np.ndarray, bodies) -> dict[str, np.ndarray]:
+    """Per body, the (n, 3, 3) rotations of its frame in the world (y up) along ``q_frames`` (n, nq)."""
+    pm = model.pin_model
+    data = pm.createData()
+    fids = {b: pm.getFrameId(b) for b in bodies}
+    out = {b: np.empty((len(q_frames), 3, 3)) for b in bodies}
+    for k, q in enumerate(q_frames):
+        pin.framesForwardKinematics(pm, data, q)
+        for b, f in fids.items():
+            out[b][k] = data.oMf[f].rotation
+    return out
+
+
 # ---------------------------------------------------------------------------------------------
 DEFAULT_FLAG_MM = 20.0
 
