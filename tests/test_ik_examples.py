@@ -148,3 +148,29 @@ def test_subject01_tibia_and_foot_follow_the_reference_segments(subject01):
         r_tlem = np.corrcoef(mine["foot"] - mine["tibia"], ankle_ref)[0, 1]
         r_opensim = np.corrcoef(cols[f"uniform:calcn_{side}"] - cols[f"uniform:tibia_{side}"], ankle_ref)[0, 1]
         assert r_tlem > r_opensim, side
+
+
+def test_cli_ik_marker_weights(tmp_path, capsys):
+    """``tlem ik --weight MARKER=W``: a heavier marker is fitted more closely (in least squares a
+    marker's residual cannot grow with its own weight), weight 0 leaves it out, and the weights
+    used are in the report; bad names and values are clear errors (exit 2)."""
+    c3d = example("c3dorg-sample03/gait-raw.c3d")
+    assert main(["scale", str(c3d), "--mass", "75", "--out", str(tmp_path / "model")]) == 0
+    window = ["--start", "0.3", "--end", "0.9"]
+    assert main(["ik", str(c3d), "--model", str(tmp_path / "model"), "--out", str(tmp_path / "plain"), *window]) == 0
+    assert main(["ik", str(c3d), "--model", str(tmp_path / "model"), "--out", str(tmp_path / "weighted"), *window,
+                 "--weight", "RANK=20", "--weight", "LTOE=0"]) == 0
+    capsys.readouterr()
+    import json
+    plain = json.loads((tmp_path / "plain" / "report.json").read_text())
+    weighted = json.loads((tmp_path / "weighted" / "report.json").read_text())
+    assert plain["per_marker"]["RANK"]["weight"] == 1.0 and weighted["per_marker"]["RANK"]["weight"] == 20.0
+    assert weighted["per_marker"]["RANK"]["rms_mm"] < 0.5 * plain["per_marker"]["RANK"]["rms_mm"]
+    assert "LTOE" not in weighted["per_marker"] and weighted["markers_not_used"]["weight_zero"] == ["LTOE"]
+    assert "| RANK | 20 |" in (tmp_path / "weighted" / "report.md").read_text()
+    for bad, message in ((["--weight", "NOPE=2"], "NOPE, which is not among the fitted markers"),
+                         (["--weight", "RANK=-1"], "--weight expects MARKER=W"),
+                         (["--weight", "RANK"], "--weight expects MARKER=W")):
+        assert main(["ik", str(c3d), "--model", str(tmp_path / "model"), "--out", str(tmp_path / "x"), *bad]) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

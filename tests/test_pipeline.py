@@ -18,7 +18,8 @@ EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subj
 def run():
     from tlem.pipeline import RunSettings, run_gait
 
-    settings = RunSettings(bounds="ido", criterion="activation")
+    # one IK weight changed and one marker left out, as `tlem run --weight V.Sacral=3 --weight R.Toe.Med=0`
+    settings = RunSettings(bounds="ido", criterion="activation", ik_marker_weights={"V.Sacral": 3.0, "R.Toe.Med": 0.0})
     return run_gait(EXAMPLE / "subject01_walk1.trc", static=EXAMPLE / "subject01_static.trc", mass=72.6, height=1.80,
                     settings=settings, time_range=(0.60, 1.10), progress=False)
 
@@ -70,6 +71,10 @@ def test_outputs_are_written_completely(run, tmp_path):
         assert set(summary["timing"][stage]) == {"seconds", "frames", "frames_per_second"}
     assert set(summary["peak_contact_force_bw"]) == {"hip_r", "hip_l", "knee_r", "knee_l"}
     assert summary["settings"]["criterion"] == "activation"
+    weights = summary["inputs"]["ik_marker_weights"]  # the weights the IK used, every marker
+    assert weights["V.Sacral"] == 3.0 and weights["R.Heel"] == 1.0 and "R.Toe.Med" not in weights
+    assert summary["settings"]["ik_marker_weights"] == {"V.Sacral": 3.0, "R.Toe.Med": 0.0}
+    assert any("R.Toe.Med" in w and "weight of 0" in w for w in summary["warnings"])
     header = (out / "contact_forces.sto").read_text().split("endheader")[0]
     assert "distal segment" in header and "units" in header
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary leftovers

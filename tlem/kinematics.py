@@ -438,6 +438,28 @@ def placement_for_trial(model, marker_names, markerset=None) -> tuple[MarkerPlac
                            tuple(kinds)), notes
 
 
+def reweighted(placement: MarkerPlacement, weights: dict[str, float]) -> tuple[MarkerPlacement, list[str]]:
+    """The placement with some markers' IK weights replaced (``{name: weight}``, weight >= 0).
+
+    A weight of 0 leaves the marker out. Returns the new placement and the names left out.
+    Raises :class:`TlemError` for a name that is not among the fitted markers, a weight that is
+    not a finite number >= 0, or fewer than 3 markers left.
+    """
+    unknown = [n for n in weights if n not in placement.names]
+    if unknown:
+        raise TlemError(f"marker weight given for {', '.join(unknown)}, which {'is' if len(unknown) == 1 else 'are'} "
+                        f"not among the fitted markers: {', '.join(placement.names)}")
+    for n, w in weights.items():
+        if not (np.isfinite(w) and w >= 0):
+            raise TlemError(f"the weight of {n} must be a number >= 0 (0 leaves the marker out), not {w}")
+    w = np.array([weights.get(n, x) for n, x in zip(placement.names, placement.weights)], float)
+    keep = [n for n, x in zip(placement.names, w) if x > 0]
+    if len(keep) < 3:
+        raise TlemError(f"only {len(keep)} markers keep a weight above 0; inverse kinematics needs 3 or more")
+    out = MarkerPlacement(placement.names, placement.bodies, placement.positions, w, placement.kinds).subset(keep)
+    return out, [n for n in placement.names if n not in keep]
+
+
 def write_results(result: IKResult, out_dir, report: dict, flag_mm: float = DEFAULT_FLAG_MM):
     """Write ``coordinates.mot``, ``residuals.sto``, ``marker_residuals.csv``, ``report.json``,
     ``report.md`` and ``ik.png`` (angles and residuals) into ``out_dir`` atomically (temporary
@@ -487,11 +509,11 @@ def ik_report(result: IKResult, trial, placement: MarkerPlacement, left_out: dic
     """Plain-data summary of an IK run: residuals, flagged frames, markers, settings."""
     flagged = np.flatnonzero(result.rms * 1000 > flag_mm)
     with np.errstate(invalid="ignore"):
-        per_marker = {n: {"rms_mm": float(1000 * np.sqrt(np.nanmean(result.residuals[:, k] ** 2))),
+        per_marker = {n: {"weight": float(placement.weights[placement.names.index(n)]),
+                          "rms_mm": float(1000 * np.sqrt(np.nanmean(result.residuals[:, k] ** 2))),
                           "max_mm": float(1000 * np.nanmax(result.residuals[:, k])),
                           "frames_missing": int(np.sum(~np.isfinite(result.residuals[:, k])))}
                       for k, n in enumerate(result.marker_names)}
-    pm = None
     return {
         "trial": str(trial.path), "model": model_path, "markerset": markerset or "the model's marker placement",
         "frames": int(len(result.time)), "time_s": [float(result.time[0]), float(result.time[-1])],
@@ -503,7 +525,7 @@ def ik_report(result: IKResult, trial, placement: MarkerPlacement, left_out: dic
         "markers_not_used": left_out, "iterations": {"mean": float(np.mean(result.iterations)),
                                                      "max": int(np.max(result.iterations))},
         "frames_per_second": float(len(result.time) / elapsed_s) if elapsed_s > 0 else None,
-        "settings": result.settings, "prepare": trial.metadata.get("prepare", pm),
+        "settings": result.settings, "prepare": trial.metadata.get("prepare"),
         "coordinates_at_limits": _at_limits(result),
     }
 
@@ -527,11 +549,12 @@ def report_markdown(report: dict) -> str:
     at = report.get("coordinates_at_limits") or {}
     if at:
         lines.append("- frames with a coordinate at a joint limit: " + ", ".join(f"{k} {v}" for k, v in at.items()))
-    lines += ["", "| marker | RMS (mm) | max (mm) | frames missing |", "|---|---|---|---|"]
+    lines += ["", "| marker | weight | RMS (mm) | max (mm) | frames missing |", "|---|---|---|---|---|"]
     for n, v in report["per_marker"].items():
-        lines.append(f"| {n} | {v['rms_mm']:.1f} | {v['max_mm']:.1f} | {v['frames_missing']} |")
+        lines.append(f"| {n} | {v['weight']:g} | {v['rms_mm']:.1f} | {v['max_mm']:.1f} | {v['frames_missing']} |")
     nu = report["markers_not_used"]
     lines += ["", "## Markers not used", "", f"- not on the model / not in the marker set: {', '.join(nu.get('not_in_model', [])) or 'none'}",
               f"- cluster markers never registered: {', '.join(nu.get('unregistered_clusters', [])) or 'none'}",
-              f"- empty in every frame: {', '.join(nu.get('empty', [])) or 'none'}", ""]
+              f"- empty in every frame: {', '.join(nu.get('empty', [])) or 'none'}",
+              f"- weight set to 0 (`--weight NAME=0`): {', '.join(nu.get('weight_zero', [])) or 'none'}", ""]
     return "\n".join(lines)

@@ -71,6 +71,8 @@ class RunSettings:
     # dorsiflexion beyond 12.6 deg, hip extension beyond 12.1 deg in late stance): inverse
     # kinematics gets this margin on every joint range so that it does not clamp the walk.
     ik_limit_margin_deg: float = 15.0
+    # marker name -> IK weight in place of the marker set's (0: leave the marker out); empty: the set's
+    ik_marker_weights: dict = field(default_factory=dict)
     # (patellar, achilles) tendon lengthening, m. Thesis ch. 4.3-4.4 lengthens both by 5 cm for TLEM
     # 1.0 so that the Hill model's strength curves peak where in vivo ones do, and recommends such an
     # adaptation whenever the dataset is used in a 1-D Hill model. For TLEM 2.0 the same criteria give
@@ -232,8 +234,9 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
         time, values = read_coordinates(coordinates, model)
         kinematics_source = f"coordinates from {coordinates}"
         ik_rms = None
+        ik_weights = None
     else:
-        from tlem.kinematics import InverseKinematics, placement_for_trial
+        from tlem.kinematics import InverseKinematics, placement_for_trial, reweighted
         from tlem.scaling import scale_model
 
         if trial.markers is None:
@@ -247,6 +250,9 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
         model = attach_muscles(scaled.model)
         scaling_report = scaled.report
         placement, left_out = placement_for_trial(model, trial.markers.names, None)
+        placement, weight_zero = reweighted(placement, settings.ik_marker_weights)
+        if weight_zero:
+            warnings.append(f"markers left out by a weight of 0: {', '.join(weight_zero)}")
         stage("scaling", t0, 1)
         t0 = clock.perf_counter()
         ik = InverseKinematics(model, placement, limit_margin=np.deg2rad(settings.ik_limit_margin_deg))
@@ -258,6 +264,7 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
         time, values = result.time, result.coordinates
         kinematics_source = "inverse kinematics from markers"
         ik_rms = result.rms
+        ik_weights = {n: float(w) for n, w in zip(placement.names, placement.weights)}
         if left_out.get("not_in_model"):
             warnings.append(f"markers not used: {', '.join(left_out['not_in_model'])}")
     if time_range is not None:
@@ -277,7 +284,7 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
     stage("inverse_dynamics", t0, time.size)
     inputs = {"trial": str(trial_path), "static": None if static is None else str(static),
               "coordinates": None if coordinates is None else str(coordinates), "grf": grf,
-              "markerset": markerset, "mass_kg": mass, "height_m": model.height}
+              "markerset": markerset, "mass_kg": mass, "height_m": model.height, "ik_marker_weights": ik_weights}
     return Motion(trial, model, scaled, time, idr, reactions, float(mass), inputs, kinematics_source, ik_rms,
                   scaling_report, timing, warnings)
 

@@ -17,7 +17,8 @@ def run(args) -> int:
     import tlem
     from tlem.io.prepare import prepare
     from tlem.io.read import read_trial
-    from tlem.kinematics import InverseKinematics, ik_report, placement_for_trial, write_results
+    from tlem.commands.options import marker_weights
+    from tlem.kinematics import InverseKinematics, ik_report, placement_for_trial, reweighted, write_results
     from tlem.markersets import load_markerset
 
     console = Console()
@@ -34,6 +35,7 @@ def run(args) -> int:
     empty = [n for i, n in enumerate(names) if not np.isfinite(trial.markers.positions[:, i]).any()]
     placement, left_out = placement_for_trial(model, [n for n in names if n not in empty], markerset)
     left_out["empty"] = empty
+    placement, left_out["weight_zero"] = reweighted(placement, marker_weights(args.weight))
     measured = np.stack([trial.markers[n] for n in placement.names], axis=1)
     if args.start is not None or args.end is not None:
         t = trial.markers.time
@@ -70,6 +72,7 @@ def run(args) -> int:
 
 
 def register(subparsers) -> None:
+    from tlem.commands.options import WEIGHT_HELP
     from tlem.kinematics import DEFAULT_FLAG_MM
     from tlem.pipeline import RunSettings
 
@@ -91,5 +94,6 @@ def register(subparsers) -> None:
     p.add_argument("--marker-cutoff", type=float, default=RunSettings.marker_cutoff_hz, metavar="HZ",
                    help="low-pass cut-off of the markers, zero-lag Butterworth (default %(default)s Hz, as `tlem run`; "
                         "0: unfiltered)")
+    p.add_argument("--weight", action="append", metavar="MARKER=W", help=WEIGHT_HELP)
     p.add_argument("--max-iterations", type=int, default=30, help="per frame (default %(default)s)")
     p.set_defaults(func=run)

@@ -8,6 +8,7 @@ from tlem.errors import TlemError
 
 
 def add_run_options(parser) -> None:
+    from tlem.commands.options import WEIGHT_HELP
     from tlem.pipeline import RunSettings
 
     d = RunSettings()
@@ -17,12 +18,15 @@ def add_run_options(parser) -> None:
                         help="force bounds: ifdo (activation dynamics, default) or ido (static Hill bounds)")
     parser.add_argument("--sigma", type=float, default=d.sigma_n_cm2, help="specific tension N/cm² (default %(default)s)")
     parser.add_argument("--time", metavar="START:STOP", help="analyse only this time window (s)")
+    parser.add_argument("--weight", action="append", metavar="MARKER=W", help=WEIGHT_HELP)
 
 
 def settings_from(args):
+    from tlem.commands.options import marker_weights
     from tlem.pipeline import RunSettings
 
-    return RunSettings(criterion=args.criterion, bounds=args.bounds, sigma_n_cm2=args.sigma)
+    return RunSettings(criterion=args.criterion, bounds=args.bounds, sigma_n_cm2=args.sigma,
+                       ik_marker_weights=marker_weights(args.weight))
 
 
 def time_window(text):
