@@ -32,7 +32,7 @@ import tlem
 from tlem.io.opensim import read_table
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
-from tlem.kinematics import InverseKinematics, MarkerPlacement, segment_rotations
+from tlem.kinematics import InverseKinematics, reweighted, segment_rotations
 from tlem.pipeline import RunSettings
 from tlem.scaling import scale_model
 
@@ -311,10 +311,8 @@ def main() -> None:
     summary = []
     results = {}
     for label, (locked, margin, sc, weights, left_out) in configs.items():
-        used = [i for i, n in enumerate(names) if n not in left_out]
-        pl = sc.placement.subset([names[i] for i in used])
-        pl = MarkerPlacement(pl.names, pl.bodies, pl.positions,
-                             np.array([weights.get(n, w) for n, w in zip(pl.names, pl.weights)]), pl.kinds)
+        pl, _ = reweighted(sc.placement.subset(names), {**weights, **{n: 0.0 for n in left_out}})
+        used = [names.index(n) for n in pl.names]
         ik = InverseKinematics(sc.model, pl, locked=locked, limit_margin=np.radians(margin))
         t0 = time.perf_counter()
         result = ik.solve(measured[:, used], walk.markers.time)
@@ -332,6 +330,10 @@ def main() -> None:
                f"{', '.join(f'{k} {v}' for k, v in result.settings['at_limits'].items()) or 'none'}.", "",
                f"Against OpenSim's IK over {span[0]:.2f}-{span[1]:.2f} s ({n} frames; the reference runs to 4 s, "
                "past the marker data):", ""]
+        if weights or left_out:
+            md += ["The same from the command line: `tlem ik subject01_walk1.trc --model MODEL --out OUT "
+                   + " ".join(f"--weight {n}={w:g}" for n, w in {**weights, **{n: 0.0 for n in left_out}}.items())
+                   + "".join(f" --lock {c}={np.degrees(v):.1f}" for c, v in locked.items()) + "`.", ""]
         md += table(rows)
         md += ["", f"Criterion (r > 0.95 and RMS difference < 5° for hip flexion, hip adduction, knee and ankle, "
                f"both sides): {sum(x['pass'] for x in crit)} of {len(crit)} met.", ""]
