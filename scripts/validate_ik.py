@@ -378,7 +378,7 @@ def main() -> None:
            "the markers' own roll and yaw more closely than gait2392's (the subtalar joint is free in tlem and locked in "
            "OpenSim's run). Tried without success during development: OpenSim's example weights in tlem, heavier or "
            "lighter foot, toe, heel, shank and thigh markers, weights from each marker's residual scatter (iterated; the "
-           "heel and toe-tip markers, the noisiest foot markers, lose weight and the ankle moves away from the "
+           "heel and toe-tip markers, among the noisiest foot markers, lose weight and the ankle moves away from the "
            "reference), a robust (Huber) marker loss, the gait2392 talocrural axis in place of TLEM 2.0's, the subtalar "
            "locked, the hip centre moved to where gait2392 has it relative to the pelvis markers (about 2 cm further back "
            "and 3 cm lower than Harrington's: hip adduction improves, the left ankle does not reach 0.95, and the walking "
