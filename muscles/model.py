@@ -61,7 +61,6 @@ from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
-import pinocchio as pin
 import scipy.sparse as sp
 
 from .coupling import DrivenFrame, compile_driven_frame

@@ -85,8 +85,8 @@ def synthetic_tlem_like(seed=0, n_per_side=166, via_per_side=215, wrapped_fracti
         drivens.append(DrivenFrame(f"patella_{side}", f"femur_{side}", f"knee_angle_{side}", [0, 0, 1],
                                    [0.02, -0.40, 0], np.eye(3), [0.05, -0.40, 0], qs, -0.6 * qs))
         cyl_specs = [  # name, frame, centre, axis, radius
-            (f"glut_{side}", f"pelvis", [-0.04, -0.07, zs * 0.08], [0, 0, 1], 0.05),
-            (f"iliopsoas_{side}", f"pelvis", [0.03, -0.06, zs * 0.08], [0, 0, 1], 0.03),
+            (f"glut_{side}", "pelvis", [-0.04, -0.07, zs * 0.08], [0, 0, 1], 0.05),
+            (f"iliopsoas_{side}", "pelvis", [0.03, -0.06, zs * 0.08], [0, 0, 1], 0.03),
             (f"quad_{side}", f"femur_{side}", [0.0, -0.40, 0], [0, 0, 1], 0.03),
             (f"gastro_{side}", f"femur_{side}", [-0.01, -0.39, 0], [0, 0, 1], 0.025),
         ]

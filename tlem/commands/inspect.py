@@ -6,8 +6,6 @@ import argparse
 import json
 import sys
 
-from tlem.errors import TlemError
-
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("inspect", help="summarise a gait file (markers, plates, stance phases, gaps)",

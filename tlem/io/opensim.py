@@ -22,7 +22,7 @@ import numpy as np
 
 from tlem.errors import TlemError
 from tlem.io import units
-from tlem.io.trial import ForcePlate, Markers, Table, Trial, cop_and_free_moment
+from tlem.io.trial import ForcePlate, Markers, Trial, cop_and_free_moment
 
 COP_THRESHOLD_N = 20.0  # same project default as tlem.io.c3d
 

@@ -16,7 +16,7 @@ from tlem.io import events as ev
 from tlem.io import frames
 from tlem.io.filters import DEFAULT_CUTOFF_HZ, DEFAULT_ORDER, lowpass
 from tlem.io.gaps import DEFAULT_MAX_GAP_S, fill_gaps
-from tlem.io.trial import FootLoad, ForcePlate, Markers, Trial, cop_and_free_moment
+from tlem.io.trial import FootLoad, Markers, Trial, cop_and_free_moment
 
 COP_THRESHOLD_N = 20.0  # project default, see tlem.io.events
 
