@@ -255,6 +255,85 @@ def ankle_decomposition_section(results: dict, ref, tref) -> tuple[list[str], di
     return out, corr
 
 
+TORSION_SCAN_DEG = (0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
+
+
+def scaled_with_talus_turned(static, inward_deg: float):
+    """subject01 scaled as ``tlem scale``, on a TLEM 2.0 whose talus and foot (ankle joint frame and
+    everything distal) are turned inward by ``inward_deg`` about the tibia frame's y axis through the
+    ankle centre, i.e. with that much less external tibial torsion than the specimen's. A what-if on
+    the specimen's geometry for this validation, not a model option: ``tlem.build.build_model`` is
+    wrapped while ``scale_model`` runs, so the static fit, feet flat and marker registration all see
+    the turned foot."""
+    import pinocchio as pin
+
+    import tlem.build as build
+
+    plain = build.build_model
+
+    def turned(*args, **kwargs):
+        model = plain(*args, **kwargs)
+        pm = model.pin_model
+        for side, sign in (("r", 1.0), ("l", -1.0)):  # +y turns the right foot medially; the left is mirrored
+            j = pm.getJointId(f"ankle_angle_{side}")
+            m = pm.jointPlacements[j]
+            pm.jointPlacements[j] = pin.SE3(pin.utils.rotate("y", sign * np.radians(inward_deg)) @ m.rotation,
+                                            m.translation)
+        return model
+
+    build.build_model = turned
+    try:
+        return scale_model(static, 72.6, 1.80, "gait2392", time_range=STATIC_RANGE)
+    finally:
+        build.build_model = plain
+
+
+def torsion_scan_section(static, names, measured, time, ref, tref, torsion: dict, model) -> list[str]:
+    """Ankle correlation and marker residual of the default IK against the foot's turn (see above)."""
+    import pinocchio as pin
+
+    pm, data = model.pin_model, model.pin_model.createData()
+    pin.computeJointJacobians(pm, data, pin.neutral(pm))
+    j = pm.getJointId("ankle_angle_r")
+    axis = pin.getJointJacobian(pm, data, j, pin.LOCAL_WORLD_ALIGNED)[3:, pm.joints[j].idx_v]
+    behind = np.degrees(np.arctan2(-axis[0], axis[2]))  # right talocrural axis, transverse plane, neutral
+    out = ["### Sensitivity to the specimen's tibial torsion", "",
+           f"TLEM 2.0's specimen has {torsion['model']:.0f}° of tibial torsion (bimalleolar against epicondylar axis), "
+           f"subject01's markers give {torsion['r']:.0f}° / {torsion['l']:.0f}° (a skin-marker measure, which reads "
+           f"lower than the bone), and the specimen's talocrural axis is turned {behind:.0f}° (lateral end backward) from the "
+           "lab's mediolateral axis in the neutral posture, where the knee axis is square to the walk. The default IK (A) on a TLEM 2.0 whose talus and foot are turned "
+           "inward about the tibia's long axis (less torsion) by the angle in the first column "
+           "(`scaled_with_talus_turned` in this script: a what-if, not a model option):", "",
+           "| foot turned inward (deg) | ankle r (right / left) | ankle RMS difference (deg) | walking residual, all markers "
+           "(RMS, mm) | foot markers (mm) | shank markers (mm) |", "|---|---|---|---|---|---|"]
+    scan = []
+    for deg in TORSION_SCAN_DEG:
+        sc = scaled_with_talus_turned(static, deg)
+        result = InverseKinematics(sc.model, sc.placement.subset(names),
+                                   limit_margin=np.radians(RunSettings.ik_limit_margin_deg)).solve(measured, time)
+        rows = {x["coordinate"]: x for x in compare(result, ref, tref)[0]}
+        groups = {g: [i for i, n in enumerate(names) if any(k in n for k in keys)]
+                  for g, keys in (("foot", ("Heel", "Toe", "Midfoot")), ("shank", ("Shank",)))}
+        rms = {g: 1000 * np.sqrt(np.nanmean(result.residuals[:, idx] ** 2)) for g, idx in groups.items()}
+        total = 1000 * np.sqrt(np.nanmean(result.residuals ** 2))
+        scan.append((deg, min(rows["ankle_angle_r"]["r"], rows["ankle_angle_l"]["r"]), total))
+        out.append(f"| {deg:g} | {rows['ankle_angle_r']['r']:.3f} / {rows['ankle_angle_l']['r']:.3f} | "
+                   f"{rows['ankle_angle_r']['rms_deg']:.2f} / {rows['ankle_angle_l']['rms_deg']:.2f} | "
+                   f"{total:.2f} | {rms['foot']:.2f} | {rms['shank']:.2f} |")
+    passing = [d for d, r, _ in scan if r > 0.95]
+    same_fit = [d for d, _, e in scan if e < scan[0][2] + 0.2]
+    out += ["", ("Both ankle correlations pass at " + ", ".join(f"{d:g}°" for d in passing) if passing
+                 else "Neither turn brings both ankle correlations above 0.95")
+            + f"; the walking residual stays within 0.2 mm of the unturned model's up to {max(same_fit):g}° and "
+            "grows beyond, so the markers themselves hardly tell these torsions apart. The subject's own measured "
+            "torsion would turn the foot by "
+            f"{torsion['model'] - torsion['r']:.0f}° / {torsion['model'] - torsion['l']:.0f}°. No angle is applied: "
+            "choosing one from this table would fit the model to the reference, and the skin-marker torsion is not "
+            "reliable enough to set it (personalising tibial torsion, with the muscle points on the distal tibia, "
+            "is an open point).", ""]
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=str(ROOT / "docs" / "validation" / "inverse_kinematics.md"))
@@ -340,6 +419,8 @@ def main() -> None:
     md += opensim_section(results["A"][0], ref, tref)
     lines, seg_r = ankle_decomposition_section({k: results[k] for k in ("A", "E")}, ref, tref)
     md += lines
+    md += torsion_scan_section(static, names, measured, walk.markers.time, ref, tref, rep["tibial_torsion_deg"],
+                               scaled.model)
     rows_of = {label[0]: {x["coordinate"]: x for x in rows} for label, rows in summary}
     A, D, E = rows_of["A"], rows_of["D"], rows_of["E"]
     md += ["### Reading the comparison", "",
@@ -382,9 +463,8 @@ def main() -> None:
            "reference), a robust (Huber) marker loss, the gait2392 talocrural axis in place of TLEM 2.0's, the subtalar "
            "locked, the hip centre moved to where gait2392 has it relative to the pelvis markers (about 2 cm further back "
            "and 3 cm lower than Harrington's: hip adduction improves, the left ankle does not reach 0.95, and the walking "
-           "marker residual grows), a subject-specific tibial torsion (the scaling report's "
-           f"tibial torsion: subject {rep['tibial_torsion_deg']['r']:.1f} / {rep['tibial_torsion_deg']['l']:.1f}°, "
-           f"TLEM 2.0 {rep['tibial_torsion_deg']['model']:.1f}°). Left open.",
+           "marker residual grows), the subject's measured tibial torsion in place of the specimen's (see the sensitivity "
+           "table: the angle that passes lies between the two, and the markers do not pick it). Left open.",
            "- Hip adduction depends on the pelvis list: with equal marker weights (used here) it meets the criterion "
            "(narrowly on the right); with the heavier pelvis markers of OpenSim's example weights tlem's pelvis follows "
            "its three markers more closely and r falls.", ""]
