@@ -105,3 +105,27 @@ def test_sum_of_forces_recruits_fewer_elements_than_energy():
         return np.median((active > 0.01 * np.maximum(active.max(axis=0), 1e-9)).sum(axis=1))
 
     assert recruited("forces") < recruited("energy")
+
+
+def test_given_coordinates_are_used_as_they_are(run, tmp_path):
+    """``tlem run --coordinates MOT``: no IK runs, the run's coordinates are the file's (the knee of
+    the file moved by +5 deg shows up as such, where IK on the markers would not move it), and marker
+    weights, which only IK would use, are reported as ignored."""
+    from tlem.io.opensim import read_table, write_table
+    from tlem.pipeline import RunSettings, prepare_motion, write_results
+
+    write_results(run, tmp_path / "first")
+    ik = read_table(tmp_path / "first" / "coordinates.mot")
+    columns = {n: ik.column(n) + (5.0 if n == "knee_angle_r" else 0.0) for n in ik.names[1:]}
+    mot = write_table(tmp_path / "given.mot", ik.column("time"), columns, in_degrees=True)
+    motion = prepare_motion(EXAMPLE / "subject01_walk1.trc", mass=72.6, height=1.80, coordinates=mot,
+                            settings=RunSettings(ik_marker_weights={"R.Heel": 2.0}), time_range=(0.70, 1.00))
+    assert motion.kinematics_source.startswith("coordinates from") and motion.ik_rms is None
+    assert any("marker weights ignored" in w for w in motion.warnings)
+    names = motion.model.coordinate_names
+    for name, shift in (("knee_angle_r", 5.0), ("hip_flexion_l", 0.0)):
+        mine = np.degrees(motion.dynamics.coordinates[:, names.index(name)])
+        from_ik = np.interp(motion.time, ik.column("time"), ik.column(name))
+        # the given coordinates are low-pass filtered once more (6 Hz), which near the file's first
+        # frames (0.60 s) changes them by up to 0.6 deg; far below the 5 deg shift
+        assert np.max(np.abs(mine - from_ik - shift)) < 1.0, name

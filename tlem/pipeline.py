@@ -235,6 +235,8 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
         kinematics_source = f"coordinates from {coordinates}"
         ik_rms = None
         ik_weights = None
+        if settings.ik_marker_weights:
+            warnings.append("marker weights ignored: the coordinates are given, no inverse kinematics is run")
     else:
         from tlem.kinematics import InverseKinematics, placement_for_trial, reweighted
         from tlem.scaling import scale_model
