@@ -439,8 +439,9 @@ def main() -> None:
            "12.1°, ankle dorsiflexion 12.6°) are reached in walking (B): at terminal stance by the hip and in late "
            "stance by the ankle, which body weight dorsiflexes passively beyond its active range; the default widens "
            "them by 15°. Passive ranges would suit inverse kinematics of gait better (an open point for the skeleton).",
-           "- The ankle does not meet the correlation criterion against the reference with tlem's defaults (A), nor in any "
-           f"other configuration (best: E, r {E['ankle_angle_r']['r']:.3f} / {E['ankle_angle_l']['r']:.3f}). What the "
+           "- The ankle does not meet the correlation criterion against the reference with tlem's defaults (A), nor in "
+           f"configurations B-E (best: E, r {E['ankle_angle_r']['r']:.3f} / {E['ankle_angle_l']['r']:.3f}); only the "
+           "tibial-torsion what-if passes, at one turn of the foot that nothing but the reference singles out. What the "
            "OpenSim runs and the segment table above show: (1) the segments themselves agree: tlem's tibia and foot "
            "follow the reference's sagittal rotation" + (" with r {:.3f} or more".format(min(
                seg_r[("A", s, q)] for s in ("r", "l") for q in ("tibia pitch", "foot pitch"))) if seg_r else "")
