@@ -113,17 +113,6 @@ def opensim_body_rotations(osim, mot: Path, bodies) -> tuple[np.ndarray, dict]:
     return time, out
 
 
-def sagittal_pitch_deg(rot: np.ndarray) -> np.ndarray:
-    """(n,) deg: the z (lab mediolateral) component of the rotation from the first frame."""
-    return rotation_increments_deg(rot)[:, 2]
-
-
-def rotation_increments_deg(rot: np.ndarray) -> np.ndarray:
-    """(n, 3) rotation vectors (deg, lab axes) of R_k R_0^T."""
-    from scipy.spatial.transform import Rotation
-    return np.degrees(Rotation.from_matrix(np.einsum("kij,lj->kil", rot, rot[0])).as_rotvec())
-
-
 def main() -> None:
     try:
         import opensim as osim
@@ -131,11 +120,10 @@ def main() -> None:
         sys.exit("this script needs OpenSim's Python package: pip install opensim")
     if not SHARED.exists():
         sys.exit(f"missing {SHARED}")
-    import pinocchio as pin
 
     from tlem.io.prepare import prepare
     from tlem.io.read import read_trial
-    from tlem.kinematics import InverseKinematics, kabsch
+    from tlem.kinematics import InverseKinematics, kabsch, rotation_from_first_deg, segment_rotations
     from tlem.pipeline import RunSettings
     from tlem.scaling import scale_model
 
@@ -151,7 +139,7 @@ def main() -> None:
         t, rot = opensim_body_rotations(osim, mot, PITCH_BODIES)
         k = [int(np.argmin(np.abs(t - x))) for x in columns["time"]]
         for b in PITCH_BODIES:
-            columns[f"{source}:{b}"] = sagittal_pitch_deg(rot[b][k])
+            columns[f"{source}:{b}"] = rotation_from_first_deg(rot[b][k])[:, 2]
     np.savetxt(OUT / "segment_pitch.csv", np.column_stack(list(columns.values())), delimiter=",", fmt="%.6f",
                header=",".join(columns), comments="")
 
@@ -163,19 +151,14 @@ def main() -> None:
         np.stack([walk.markers[n] for n in names], axis=1), walk.markers.time)
     sel = np.flatnonzero((result.time >= SPAN[0] - 1e-9) & (result.time <= SPAN[1] + 1e-9))
     t_os, rot_os = opensim_body_rotations(osim, OUT / files["example-weights"], ("calcn_r", "calcn_l"))
-    pm, data = scaled.model.pin_model, scaled.model.pin_model.createData()
+    tlem_feet = segment_rotations(scaled.model, result.q[sel], ("foot_r", "foot_l"))
     foot = {}
     for side, prefix in (("r", "R."), ("l", "L.")):
-        fid = pm.getFrameId(f"foot_{side}")
-        tl = []
-        for q in result.q[sel]:
-            pin.framesForwardKinematics(pm, data, q)
-            tl.append(data.oMf[fid].rotation.copy())
         cluster = np.stack([walk.markers[prefix + m] for m in FOOT_MARKERS], axis=1)[sel]
         kab = np.array([kabsch(cluster[0], c)[0] for c in cluster])
         k_os = [int(np.argmin(np.abs(t_os - t))) for t in result.time[sel]]
-        inc = {"markers": rotation_increments_deg(kab), "tlem": rotation_increments_deg(np.array(tl)),
-               "opensim": rotation_increments_deg(rot_os[f"calcn_{side}"][k_os])}
+        inc = {"markers": rotation_from_first_deg(kab), "tlem": rotation_from_first_deg(tlem_feet[f"foot_{side}"]),
+               "opensim": rotation_from_first_deg(rot_os[f"calcn_{side}"][k_os])}
         foot[side] = {}
         for axis, label in enumerate(("roll (x)", "yaw (y)", "pitch (z)")):
             m = inc["markers"][:, axis]

@@ -32,7 +32,7 @@ import tlem
 from tlem.io.opensim import read_table
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
-from tlem.kinematics import InverseKinematics, reweighted, segment_rotations
+from tlem.kinematics import InverseKinematics, reweighted, rotation_from_first_deg, segment_rotations
 from tlem.pipeline import RunSettings
 from tlem.scaling import scale_model
 
@@ -186,12 +186,6 @@ def opensim_section(result_a, ref, tref) -> list[str]:
     return out + [""]
 
 
-def sagittal_pitch_deg(rot: np.ndarray) -> np.ndarray:
-    """(n,) deg: z (lab mediolateral) component of the rotation vector of R_k R_0^T (as the cross-check)."""
-    from scipy.spatial.transform import Rotation
-    return np.degrees(Rotation.from_matrix(np.einsum("kij,lj->kil", rot, rot[0])).as_rotvec()[:, 2])
-
-
 def ankle_decomposition_section(results: dict, ref, tref) -> tuple[list[str], dict]:
     """Where tlem's and the reference's ankle angles part: tibia pitch, foot pitch, their difference.
 
@@ -237,7 +231,7 @@ def ankle_decomposition_section(results: dict, ref, tref) -> tuple[list[str], di
         rows = {"tibia pitch": [], "foot pitch": [], "foot − tibia pitch": [], "ankle coordinate": []}
         for key in ("A", "E"):
             rot, result, sel = tlem[key]["rot"], tlem[key]["result"], tlem[key]["sel"]
-            tib, foot = sagittal_pitch_deg(rot[f"tibia_{side}"]), sagittal_pitch_deg(rot[f"foot_{side}"])
+            tib, foot = (rotation_from_first_deg(rot[f"{b}_{side}"])[:, 2] for b in ("tibia", "foot"))
             ankle = np.degrees(result.coordinates[sel, result.coordinate_names.index(f"ankle_angle_{side}")])
             for q, a, b in (("tibia pitch", tib, ref_tib), ("foot pitch", foot, ref_foot),
                             ("foot − tibia pitch", foot - tib, ref_foot - ref_tib), ("ankle coordinate", ankle, ref_ankle)):

@@ -115,19 +115,13 @@ def test_subject01_ankle_and_knee_against_opensim_with_the_same_weights(subject0
             assert np.sqrt(np.mean((d - d.mean()) ** 2)) < 3.0, (name, side)
 
 
-def sagittal_pitch_deg(rot: np.ndarray) -> np.ndarray:
-    """z (lab mediolateral) component of the rotation vector of R_k R_0^T, deg (as the cross-check)."""
-    from scipy.spatial.transform import Rotation
-    return np.degrees(Rotation.from_matrix(np.einsum("kij,lj->kil", rot, rot[0])).as_rotvec()[:, 2])
-
-
 def test_subject01_tibia_and_foot_follow_the_reference_segments(subject01):
     """The sagittal rotations of gait2392's tibiae and feet along the reference IK (computed by
     OpenSim, docs/validation/opensim46/segment_pitch.csv): tlem's default IK follows each segment
     (r > 0.995, RMS about the mean < 2.5 deg; measured 0.997-0.999 and 1.0-1.9 deg), and its foot
     rotation on the tibia, the quantity the reference's ankle angle is, comes closer to the
     reference than OpenSim's own IK with the same uniform marker weights."""
-    from tlem.kinematics import segment_rotations
+    from tlem.kinematics import rotation_from_first_deg, segment_rotations
     pitch = Path(__file__).resolve().parents[1] / "docs" / "validation" / "opensim46" / "segment_pitch.csv"
     if not pitch.exists():
         pytest.skip("OpenSim cross-check run not present")
@@ -138,7 +132,7 @@ def test_subject01_tibia_and_foot_follow_the_reference_segments(subject01):
     assert np.allclose(result.time[sel], t, atol=1e-6)
     rot = segment_rotations(scaled.model, result.q[sel], ("tibia_r", "foot_r", "tibia_l", "foot_l"))
     for side in ("r", "l"):
-        mine = {b: sagittal_pitch_deg(rot[f"{b}_{side}"]) for b in ("tibia", "foot")}
+        mine = {b: rotation_from_first_deg(rot[f"{b}_{side}"])[:, 2] for b in ("tibia", "foot")}
         ref = {"tibia": cols[f"reference:tibia_{side}"], "foot": cols[f"reference:calcn_{side}"]}
         for b in ("tibia", "foot"):
             d = mine[b] - ref[b]

@@ -389,6 +389,15 @@ def segment_rotations(model, q_frames: np.ndarray, bodies) -> dict[str, np.ndarr
     return out
 
 
+def rotation_from_first_deg(rotations: np.ndarray) -> np.ndarray:
+    """(n, 3) deg: rotation vectors, in world axes, of R_k R_0^T for (n, 3, 3) rotations R_k; a
+    segment's turn from its first pose, independent of how its frame is defined (column 2, about
+    the world z, is its sagittal rotation when z is mediolateral)."""
+    from scipy.spatial.transform import Rotation
+
+    return np.degrees(Rotation.from_matrix(np.einsum("kij,lj->kil", rotations, rotations[0])).as_rotvec())
+
+
 # ---------------------------------------------------------------------------------------------
 DEFAULT_FLAG_MM = 20.0
 
