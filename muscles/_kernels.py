@@ -118,10 +118,39 @@ def _wrap_one(px, py, pz, qx, qy, qz, rho, rho_sq, s, out):
     return wrapped, inside, theta
 
 
+def _sphere_frame(xa, ap, aq, cx, cy, cz, out):
+    """``out[0]`` = [B^T | c] (segment basis -> world), ``out[1]`` = [B | -B c] for the sphere wrap of P = xa[ap],
+    Q = xa[aq] about the centre c: the rows of B as in muscles.wrapping.sphere_basis (same operations)."""
+    px, py, pz = xa[ap, 0] - cx, xa[ap, 1] - cy, xa[ap, 2] - cz
+    qx, qy, qz = xa[aq, 0] - cx, xa[aq, 1] - cy, xa[aq, 2] - cz
+    dp = math.sqrt(px * px + py * py + pz * pz)
+    if dp > _TINY:
+        e1x, e1y, e1z = px / dp, py / dp, pz / dp
+    else:
+        e1x, e1y, e1z = 1.0, 0.0, 0.0
+    nx, ny, nz = py * qz - pz * qy, pz * qx - px * qz, px * qy - py * qx
+    nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+    dq = math.sqrt(qx * qx + qy * qy + qz * qz)
+    if nn <= 1e-12 * max(dp * dq, _TINY):  # collinear: a fixed normal of P
+        hx, hy, hz = (1.0, 0.0, 0.0) if abs(e1x) < 0.9 else (0.0, 1.0, 0.0)
+        nx, ny, nz = e1y * hz - e1z * hy, e1z * hx - e1x * hz, e1x * hy - e1y * hx
+        nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+    e3x, e3y, e3z = nx / nn, ny / nn, nz / nn
+    e2x, e2y, e2z = e3y * e1z - e3z * e1y, e3z * e1x - e3x * e1z, e3x * e1y - e3y * e1x
+    rows = ((e1x, e1y, e1z), (e2x, e2y, e2z), (e3x, e3y, e3z))
+    for i in range(3):
+        for j in range(3):
+            out[1, i, j] = rows[i][j]
+            out[0, j, i] = rows[i][j]
+    out[0, 0, 3], out[0, 1, 3], out[0, 2, 3] = cx, cy, cz
+    for i in range(3):
+        out[1, i, 3] = -(rows[i][0] * cx + rows[i][1] * cy + rows[i][2] * cz)
+
+
 def _paths(jac, placements, jworld, v, has_v,
            point_body, point_attachment, point_local,
            cyl_body, cyl_g, wrap_cyl, wrap_start, wrap_position, wrap_radius, wrap_radius_sq, wrap_side,
-           segment_start, segment_position, element_segment_start,
+           wrap_is_sphere, segment_start, segment_position, element_segment_start,
            direction_table_rows, attachment_body, slot_row, slot_mask, n_slots, driven_v,
            cyl_work, wrap_out,
            attachment_positions, point_positions, tangent_points, wrapped, inside, wrap_angles,
@@ -158,11 +187,17 @@ def _paths(jac, placements, jworld, v, has_v,
                                      + cyl_work[c, 0, 2, i] * cyl_work[c, 0, 2, 3])
     # 3. wrapped segments (P = wrap_start, T1, T2, Q consecutive attachments)
     o = wrap_out
+    sphere_work = np.empty((2, 3, 4))
     for w in range(wrap_start.shape[0]):
         c = wrap_cyl[w]
         ap = wrap_start[w]
         aq = ap + 3
         f = cyl_work[c, 1]
+        m = cyl_work[c, 0]
+        if wrap_is_sphere[w]:  # this segment's basis (muscles.wrapping.sphere_basis) about the centre
+            _sphere_frame(xa, ap, aq, m[0, 3], m[1, 3], m[2, 3], sphere_work)
+            f = sphere_work[1]
+            m = sphere_work[0]
         px = f[0, 0] * xa[ap, 0] + f[0, 1] * xa[ap, 1] + f[0, 2] * xa[ap, 2] + f[0, 3]
         py = f[1, 0] * xa[ap, 0] + f[1, 1] * xa[ap, 1] + f[1, 2] * xa[ap, 2] + f[1, 3]
         pz = f[2, 0] * xa[ap, 0] + f[2, 1] * xa[ap, 1] + f[2, 2] * xa[ap, 2] + f[2, 3]
@@ -173,7 +208,6 @@ def _paths(jac, placements, jworld, v, has_v,
         wrapped[w] = wr
         inside[w] = ins
         wrap_angles[w] = theta
-        m = cyl_work[c, 0]
         for k in range(2):  # tangent points to the world
             for i in range(3):
                 x = m[i, 0] * o[3 * k] + m[i, 1] * o[3 * k + 1] + m[i, 2] * o[3 * k + 2] + m[i, 3]
@@ -264,6 +298,7 @@ def _paths(jac, placements, jworld, v, has_v,
 
 if AVAILABLE:
     _wrap_one = _jit(_wrap_one)
+    _sphere_frame = _jit(_sphere_frame)
     paths_kernel = _jit(_paths)
 else:
     paths_kernel = None

@@ -1,4 +1,4 @@
-"""Muscle path definitions: points, cylinders, wraps and elements (immutable, SI units).
+"""Muscle path definitions: points, wrapping surfaces (cylinders, spheres), wraps and elements (immutable, SI units).
 
 :class:`muscles.model.MuscleModel` compiles a list of :class:`MuscleElement` against one
 ``pinocchio.Model``; the definitions and their JSON form (``to_dict``/``from_dict``, the file format of
@@ -14,7 +14,7 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ["PathPoint", "Cylinder", "Wrap", "MuscleElement", "readonly"]
+__all__ = ["PathPoint", "Cylinder", "Sphere", "Wrap", "MuscleElement", "surface_from_dict", "readonly"]
 
 
 def _vec3(value, what):
@@ -90,7 +90,7 @@ class Cylinder:
         object.__setattr__(self, "radius", r)
 
     def to_dict(self):
-        return {"name": self.name, "frame": self.frame, "centre": self.centre.tolist(),
+        return {"shape": "cylinder", "name": self.name, "frame": self.frame, "centre": self.centre.tolist(),
                 "axis": self.axis.tolist(), "radius": self.radius}
 
     @classmethod
@@ -100,37 +100,89 @@ class Cylinder:
 
 
 @dataclass(frozen=True)
-class Wrap:
-    """Wrapping of one element over one cylinder.
+class Sphere:
+    """A wrapping sphere fixed in a frame (e.g. a femoral head for the muscles that cross it).
+
+    A path wraps it along the sphere's geodesic: in the plane of the centre and the two path points,
+    tangent, great-circle arc, tangent (:func:`muscles.wrapping.sphere_basis`). That plane is defined by
+    the points themselves, so a sphere wrap has no side to choose (its ``Wrap.side`` is always +1).
 
     Parameters
     ----------
-    cylinder : str
-        Name of a :class:`Cylinder` of the model.
-    segment : int
-        k: the cylinder acts between path points k and k+1 (0-based).
-    side : int
-        +1: the path travels counter-clockwise about the cylinder axis (right-hand rule) from point k
-        to point k+1; -1: clockwise; 0: to be chosen (:func:`muscles.path.resolve_wrapping_sides`).
+    name : str
+    frame : str
+        Pinocchio frame or driven frame the sphere is fixed in.
+    centre : array_like, shape (3,)
+        In that frame, m.
+    radius : float
+        m, > 0.
     """
 
-    cylinder: str
+    name: str
+    frame: str
+    centre: np.ndarray
+    radius: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "centre", _vec3(self.centre, f"sphere {self.name!r}: centre"))
+        r = float(self.radius)
+        if not (math.isfinite(r) and r > 0.0):
+            raise ValueError(f"sphere {self.name!r}: radius must be > 0, got {self.radius!r}")
+        object.__setattr__(self, "radius", r)
+
+    def to_dict(self):
+        return {"shape": "sphere", "name": self.name, "frame": self.frame, "centre": self.centre.tolist(),
+                "radius": self.radius}
+
+    @classmethod
+    def from_dict(cls, d):
+        return cls(name=str(d["name"]), frame=str(d["frame"]), centre=d["centre"], radius=d["radius"])
+
+
+def surface_from_dict(d):
+    """A :class:`Cylinder` or :class:`Sphere` from its ``to_dict`` form (``shape``; a cylinder without it)."""
+    shape = d.get("shape", "cylinder")
+    if shape == "cylinder":
+        return Cylinder.from_dict(d)
+    if shape == "sphere":
+        return Sphere.from_dict(d)
+    raise ValueError(f"wrapping surface {d.get('name')!r}: unknown shape {shape!r} (cylinder or sphere)")
+
+
+@dataclass(frozen=True)
+class Wrap:
+    """Wrapping of one element over one surface (a :class:`Cylinder` or a :class:`Sphere`).
+
+    Parameters
+    ----------
+    surface : str
+        Name of a wrapping surface of the model.
+    segment : int
+        k: the surface acts between path points k and k+1 (0-based).
+    side : int
+        Over a cylinder: +1, the path travels counter-clockwise about the cylinder axis (right-hand rule)
+        from point k to point k+1; -1: clockwise; 0: to be chosen (:func:`muscles.path.resolve_wrapping_sides`).
+        Over a sphere it has no meaning (the plane of the path is that of the centre and the two points)
+        and is stored as +1.
+    """
+
+    surface: str
     segment: int
     side: int = 0
 
     def __post_init__(self):
         if int(self.side) not in (-1, 0, 1):
-            raise ValueError(f"wrap over {self.cylinder!r}: side must be +1, -1 or 0, got {self.side!r}")
+            raise ValueError(f"wrap over {self.surface!r}: side must be +1, -1 or 0, got {self.side!r}")
         object.__setattr__(self, "side", int(self.side))
         object.__setattr__(self, "segment", int(self.segment))
 
     def to_dict(self):
-        return {"cylinder": self.cylinder, "segment": self.segment, "side": self.side}
+        return {"surface": self.surface, "segment": self.segment, "side": self.side}
 
 
 @dataclass(frozen=True)
 class MuscleElement:
-    """One muscle(-tendon) element: a path of points with optionally one wrapping cylinder.
+    """One muscle(-tendon) element: a path of points with optionally one wrapping surface.
 
     Parameters
     ----------
@@ -177,7 +229,8 @@ class MuscleElement:
         return cls(
             name=str(d["name"]),
             points=tuple(PathPoint(frame=str(p["frame"]), position=p["position"]) for p in d["points"]),
-            wrap=None if wrap is None else Wrap(cylinder=str(wrap["cylinder"]), segment=wrap["segment"],
+            # "cylinder": the key of format version 1
+            wrap=None if wrap is None else Wrap(surface=str(wrap.get("surface", wrap.get("cylinder"))), segment=wrap["segment"],
                                                 side=wrap.get("side", 0)),
             parameters=d.get("parameters", {}),
             tags=d.get("tags", {}),

@@ -1,7 +1,7 @@
 """The compiled muscle model (:class:`MuscleModel`) and its work arrays (:class:`MuscleData`).
 
 The split follows Pinocchio: a :class:`MuscleModel` is immutable — element definitions, wrapping
-cylinders, driven frames, per-element parameters, and the index arrays compiled against one
+surfaces (cylinders and spheres), driven frames, per-element parameters, and the index arrays compiled against one
 ``pinocchio.Model``; a :class:`MuscleData` holds the arrays that :func:`muscles.path.compute_paths`
 fills for one configuration.
 
@@ -9,10 +9,11 @@ Definitions (:mod:`muscles.definitions`)
 ----------------------------------------
 * :class:`PathPoint` — a point fixed in a frame (a Pinocchio frame or a driven frame), m.
 * :class:`Cylinder` — a wrapping cylinder fixed in a frame: centre, unit axis (in that frame), radius.
-* :class:`Wrap` — on an element: cylinder name, the segment index ``k`` (it acts between path points
-  k and k+1), and the side (+1: the path travels counter-clockwise about the cylinder axis from point
-  k to point k+1; -1: clockwise; 0: not yet chosen — resolve with
-  :func:`muscles.path.resolve_wrapping_sides` before computing paths).
+* :class:`Sphere` — a wrapping sphere fixed in a frame: centre, radius.
+* :class:`Wrap` — on an element: surface name, the segment index ``k`` (it acts between path points
+  k and k+1), and the side (over a cylinder +1: the path travels counter-clockwise about the cylinder
+  axis from point k to point k+1; -1: clockwise; 0: not yet chosen — resolve with
+  :func:`muscles.path.resolve_wrapping_sides` before computing paths; over a sphere always +1).
 * :class:`MuscleElement` — name, ordered points (origin, via points, insertion), optional wrap,
   float ``parameters`` (e.g. ``optimal_fibre_length`` m, ``tendon_slack_length`` m, ``pennation``
   rad, ``pcsa`` m^2, ``mass`` kg) and string ``tags`` (e.g. ``part``, ``group``, ``side``).
@@ -29,13 +30,14 @@ File format
 ``docs/muscle_file_format.md``. In short::
 
     {
-      "format": "muscles.paths", "version": 1,
+      "format": "muscles.paths", "version": 2,
       "units": "SI: m, rad; parameters as given",
       "driven_frames": [{"name", "parent_frame", "coordinate", "axis", "point", "rotation",
                          "translation", "coordinate_samples", "angle_samples"}],
-      "cylinders": [{"name", "frame", "centre", "axis", "radius"}],
+      "surfaces": [{"shape": "cylinder", "name", "frame", "centre", "axis", "radius"}
+                   | {"shape": "sphere", "name", "frame", "centre", "radius"}],
       "elements": [{"name", "points": [{"frame", "position"}, ...],
-                    "wrap": {"cylinder", "segment", "side"} | null,
+                    "wrap": {"surface", "segment", "side"} | null,
                     "parameters": {key: float}, "tags": {key: str}}]
     }
 
@@ -62,12 +64,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from .coupling import DrivenFrame, compile_driven_frame
-from .definitions import Cylinder, MuscleElement, PathPoint, Wrap, readonly
+from .definitions import Cylinder, MuscleElement, PathPoint, Sphere, Wrap, readonly, surface_from_dict
 from .wrapping import _CoreWork, cylinder_basis
 
 __all__ = [
     "PathPoint",
     "Cylinder",
+    "Sphere",
     "Wrap",
     "MuscleElement",
     "MuscleModel",
@@ -79,7 +82,7 @@ __all__ = [
 ]
 
 FORMAT_NAME = "muscles.paths"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: "surfaces" (cylinders and spheres) and wrap "surface"; version 1 ("cylinders") is read too
 
 ATTACHMENT_POINT, ATTACHMENT_TANGENT_1, ATTACHMENT_TANGENT_2 = 0, 1, 2
 
@@ -92,7 +95,8 @@ class MuscleModel:
     model : pinocchio.Model
         The skeleton. Only its frames and joints are used (and must not change afterwards).
     elements : sequence of MuscleElement
-    cylinders : sequence of Cylinder, optional
+    surfaces : sequence of Cylinder or Sphere, optional
+        The wrapping surfaces the elements' wraps name.
     driven_frames : sequence of muscles.coupling.DrivenFrame, optional
 
     Attributes
@@ -103,14 +107,14 @@ class MuscleModel:
     parameters : mapping of str to ndarray (n_elements,)
         Read-only float arrays (NaN where missing).
     tags : mapping of str to tuple of str
-    elements, cylinders, driven_frames : tuple
+    elements, surfaces, driven_frames : tuple
         The definitions.
     """
 
-    def __init__(self, model, elements: Sequence[MuscleElement], cylinders: Sequence[Cylinder] = (),
+    def __init__(self, model, elements: Sequence[MuscleElement], surfaces: Sequence[Cylinder | Sphere] = (),
                  driven_frames: Sequence[DrivenFrame] = ()):
         self.elements = tuple(elements)
-        self.cylinders = tuple(cylinders)
+        self.surfaces = tuple(surfaces)
         self.driven_frames = tuple(driven_frames)
         self.nq = int(model.nq)
         self.nv = int(model.nv)
@@ -133,11 +137,13 @@ class MuscleModel:
             if d.name in drivens:
                 raise ValueError(f"duplicate driven frame {d.name!r}")
             drivens[d.name] = compile_driven_frame(model, d)
-        cylinders = {}
-        for c in self.cylinders:
-            if c.name in cylinders:
-                raise ValueError(f"duplicate cylinder {c.name!r}")
-            cylinders[c.name] = c
+        surfaces = {}
+        for c in self.surfaces:
+            if not isinstance(c, (Cylinder, Sphere)):
+                raise TypeError(f"wrapping surface {c!r}: expected a Cylinder or a Sphere")
+            if c.name in surfaces:
+                raise ValueError(f"duplicate wrapping surface {c.name!r}")
+            surfaces[c.name] = c
 
         # bodies: Pinocchio joints referenced (directly or as parents of driven frames), then driven frames
         def frame_of(name, who):
@@ -154,10 +160,10 @@ class MuscleModel:
                 if f is not None:
                     joints.add(int(f.parentJoint))
             if e.wrap is not None:
-                if e.wrap.cylinder not in cylinders:
-                    raise ValueError(f"element {e.name!r}: no cylinder {e.wrap.cylinder!r}")
-        for c in self.cylinders:
-            f = frame_of(c.frame, f"cylinder {c.name!r}")
+                if e.wrap.surface not in surfaces:
+                    raise ValueError(f"element {e.name!r}: no wrapping surface {e.wrap.surface!r}")
+        for c in self.surfaces:
+            f = frame_of(c.frame, f"wrapping surface {c.name!r}")
             if f is not None:
                 joints.add(int(f.parentJoint))
         for cdf in drivens.values():
@@ -186,6 +192,7 @@ class MuscleModel:
         seg_a, seg_b, seg_pos = [], [], []
         wrap_p, wrap_q, wrap_pos, wrap_element, t1_att, t2_att = [], [], [], [], [], []
         wrap_body, wrap_centre, wrap_basis, wrap_radius, wrap_side, wrap_cyl = [], [], [], [], [], []
+        wrap_sphere = []
         el_seg_start, el_att_start = [], []
         n_seg = 0
         cyl_cache = {}
@@ -205,10 +212,13 @@ class MuscleModel:
                 point_body.append(b)
                 pts_att.append(a)
                 if ip == k_wrap:
-                    c = cylinders[e.wrap.cylinder]
+                    c = surfaces[e.wrap.surface]
+                    sphere = isinstance(c, Sphere)
                     if c.name not in cyl_cache:
-                        cb, crot, ctrans = body_and_transform(c.frame, f"cylinder {c.name!r}")
-                        cyl_cache[c.name] = (cb, crot @ c.centre + ctrans, cylinder_basis(c.axis) @ crot.T)
+                        cb, crot, ctrans = body_and_transform(c.frame, f"wrapping surface {c.name!r}")
+                        # a sphere's basis is per segment and configuration (wrapping.sphere_basis): the frame's axes here
+                        basis = np.eye(3) if sphere else cylinder_basis(c.axis)
+                        cyl_cache[c.name] = (cb, crot @ c.centre + ctrans, basis @ crot.T)
                     cb, centre_b, basis_b = cyl_cache[c.name]
                     for kind in (ATTACHMENT_TANGENT_1, ATTACHMENT_TANGENT_2):
                         (t1_att if kind == ATTACHMENT_TANGENT_1 else t2_att).append(len(att_body))
@@ -219,7 +229,8 @@ class MuscleModel:
                     wrap_centre.append(centre_b)
                     wrap_basis.append(basis_b)
                     wrap_radius.append(c.radius)
-                    wrap_side.append(e.wrap.side)
+                    wrap_side.append(1 if sphere else e.wrap.side)
+                    wrap_sphere.append(sphere)
                     wrap_element.append(ie)
                     wrap_cyl.append(c.name)
             for k in range(len(pts_att) - 1):
@@ -257,7 +268,7 @@ class MuscleModel:
         self.wrap_end = readonly(np.array(wrap_q, dtype=ip))
         self.wrap_position = readonly(np.array(wrap_pos, dtype=ip))
         self.wrap_element = readonly(np.array(wrap_element, dtype=ip))
-        self.wrap_cylinder = tuple(wrap_cyl)
+        self.wrap_surface = tuple(wrap_cyl)
         self.wrap_tangent_1 = readonly(np.array(t1_att, dtype=ip))
         self.wrap_tangent_2 = readonly(np.array(t2_att, dtype=ip))
         self.wrap_body = readonly(np.array(wrap_body, dtype=ip))
@@ -265,6 +276,7 @@ class MuscleModel:
         self.wrap_basis = readonly(np.array(wrap_basis, dtype=float).reshape(-1, 3, 3))
         self.wrap_radius = readonly(np.array(wrap_radius, dtype=float))
         self.wrap_side = readonly(np.array(wrap_side, dtype=float))
+        self.wrap_is_sphere = readonly(np.array(wrap_sphere, dtype=bool))
 
         # direction table rows: [straight segments | u1 of wraps | u2 of wraps | zero]
         zero_row = n_sn + 2 * n_w
@@ -363,11 +375,11 @@ class MuscleModel:
         self._segment_row = readonly(seg_row)
         # cylinders used by the wraps: body and the placement G = [[B^T, c], [0, 1]] in the body
         # (cylinder coordinates -> body coordinates); stacked matrices act on homogeneous columns
-        cyl_names = sorted(set(self.wrap_cylinder))
+        cyl_names = sorted(set(self.wrap_surface))
         cyl_index = {n: i for i, n in enumerate(cyl_names)}
-        wc = np.array([cyl_index[n] for n in self.wrap_cylinder], dtype=ip)
+        wc = np.array([cyl_index[n] for n in self.wrap_surface], dtype=ip)
         ncyl = len(cyl_names)
-        first = [self.wrap_cylinder.index(n) for n in cyl_names]
+        first = [self.wrap_surface.index(n) for n in cyl_names]
         gcyl = np.zeros((ncyl, 4, 4))
         for i, w0 in enumerate(first):
             gcyl[i, :3, :3] = self.wrap_basis[w0].T
@@ -388,6 +400,8 @@ class MuscleModel:
                                        + (2 + np.arange(2))[:, None, None] * nw + wr[None, :, None]).astype(ip))
         self._wrap_radius_sq = readonly(self.wrap_radius * self.wrap_radius)
         self._wrap_side_pq = readonly(np.stack([self.wrap_side, -self.wrap_side]))
+        self._wrap_sphere_index = readonly(np.flatnonzero(self.wrap_is_sphere).astype(ip))
+        self._wrap_sphere_cyl = readonly(wc[self._wrap_sphere_index])
 
         # support masks over the extended columns (nv joint columns + one per driven frame)
         nc = nv + nd
@@ -507,7 +521,7 @@ class MuscleModel:
         model : pinocchio.Model
             The model this one was compiled against.
         sides : sequence of int, shape (n_wrapped,)
-            +1 or -1 per wrapped element, in the order of ``wrap_element``.
+            +1 or -1 per wrapped element, in the order of ``wrap_element`` (a sphere wrap keeps +1).
         """
         sides = np.asarray(sides).astype(int).reshape(-1)
         if sides.shape != (self.n_wrapped,) or not np.all(np.isin(sides, (-1, 1))):
@@ -515,9 +529,9 @@ class MuscleModel:
         elements = list(self.elements)
         for iw, ie in enumerate(self.wrap_element):
             e = elements[ie]
-            elements[ie] = MuscleElement(e.name, e.points, Wrap(e.wrap.cylinder, e.wrap.segment, int(sides[iw])),
+            elements[ie] = MuscleElement(e.name, e.points, Wrap(e.wrap.surface, e.wrap.segment, int(sides[iw])),
                                          e.parameters, e.tags)
-        return MuscleModel(model, elements, self.cylinders, self.driven_frames)
+        return MuscleModel(model, elements, self.surfaces, self.driven_frames)
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self):
@@ -528,7 +542,7 @@ class MuscleModel:
             "units": "SI: positions and radii in m, angles in rad; parameters as given",
             "model": self.model_name,
             "driven_frames": [d.to_dict() for d in self.driven_frames],
-            "cylinders": [c.to_dict() for c in self.cylinders],
+            "surfaces": [c.to_dict() for c in self.surfaces],
             "elements": [e.to_dict() for e in self.elements],
         }
 
@@ -537,18 +551,18 @@ class MuscleModel:
         """Build from :meth:`to_dict` output (or a parsed JSON file) against ``model``."""
         if d.get("format") != FORMAT_NAME:
             raise ValueError(f"not a muscle path file: format is {d.get('format')!r}, expected {FORMAT_NAME!r}")
-        if int(d.get("version", -1)) != FORMAT_VERSION:
-            raise ValueError(f"unsupported muscle path file version {d.get('version')!r} (supported: {FORMAT_VERSION})")
+        if int(d.get("version", -1)) not in (1, FORMAT_VERSION):
+            raise ValueError(f"unsupported muscle path file version {d.get('version')!r} (supported: 1, {FORMAT_VERSION})")
         return cls(
             model,
             [MuscleElement.from_dict(e) for e in d["elements"]],
-            [Cylinder.from_dict(c) for c in d.get("cylinders", [])],
+            [surface_from_dict(c) for c in d.get("surfaces", d.get("cylinders", []))],
             [DrivenFrame.from_dict(f) for f in d.get("driven_frames", [])],
         )
 
     def __repr__(self):
         return (f"MuscleModel({self.n_elements} elements, {self.n_points} points, {self.n_wrapped} wrapped, "
-                f"{len(self.cylinders)} cylinders, {len(self.driven_frames)} driven frames, nv={self.nv})")
+                f"{len(self.surfaces)} wrapping surfaces, {len(self.driven_frames)} driven frames, nv={self.nv})")
 
 
 class MuscleData:

@@ -11,7 +11,8 @@ Method (world = Pinocchio's world frame; Jacobians LOCAL_WORLD_ALIGNED):
 2. Points: ``x = o_b + R_b c`` for all points at once (gather + batched matmul).
 3. Straight segments: differences, lengths, unit directions. Wrapped segments: P and Q into cylinder
    coordinates, :func:`muscles.wrapping.wrap_cylinder`, back to world (tangent points T1, T2 and the
-   directions of the straight parts).
+   directions of the straight parts). A sphere wrap is the same in the basis of
+   :func:`muscles.wrapping.sphere_basis` (the plane of its centre, P and Q), built per segment.
 4. Per attachment (path points and tangent points) the force per newton of tension
    ``f = u_out - u_in`` and its wrench about the body origin ``w = (f, r x f)``,
    ``r = x - o_b``. Then ``-dL/dq = sum_a f_a . J_a = sum_a w_a^T J_body(a)`` (virtual work;
@@ -46,7 +47,7 @@ import pinocchio as pin
 
 from . import _jit, _kernels
 from .model import MuscleData, MuscleModel
-from .wrapping import wrap_core, choose_wrapping_side, cylinder_basis, wrap_cylinder
+from .wrapping import wrap_core, choose_wrapping_side, cylinder_basis, sphere_basis, wrap_cylinder
 
 __all__ = [
     "compute_paths",
@@ -56,6 +57,7 @@ __all__ = [
     "update_bodies",
     "resolve_wrapping_sides",
     "infer_wrapping_sides",
+    "wrap_arc",
 ]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -73,7 +75,7 @@ def _run_kernel(mm, md, v, jacobians):
         jacobians, md._placements, md._w_jworld, vv, has_v,
         mm.point_body, mm.point_attachment, mm.point_local,
         mm._cyl_body, mm._cyl_g, mm._wrap_cyl, mm.wrap_start, mm.wrap_position, mm.wrap_radius,
-        mm._wrap_radius_sq, mm.wrap_side,
+        mm._wrap_radius_sq, mm.wrap_side, mm.wrap_is_sphere,
         mm.segment_start, mm.segment_position, mm.element_segment_start,
         mm._direction_table_rows, mm.attachment_body, mm._slot_row, mm._slot_mask_flat, mm._n_slots,
         mm._driven_v,
@@ -221,12 +223,36 @@ def _wraps(mm, md):
     np.take(ww.y, mm._wrap_pq_take, out=ww.pq)
     wrap_core(ww.pq, mm.wrap_radius, mm._wrap_radius_sq, mm.wrap_side, mm._wrap_side_pq, core)
     np.matmul(minv.reshape(-1, 4), ww.tuh.reshape(4, -1), out=ww.world)
+    if mm._wrap_sphere_index.size:
+        _sphere_wraps(mm, md)
     tp = md.tangent_points
     np.take(ww.world, mm._wrap_t_take, out=tp)
     np.put(xa, mm._wrap_t_flat, tp)
     np.copyto(md.wrapped, core.wrapped)
     np.copyto(md.inside, core.inside)
     np.copyto(md.wrap_angles, core.theta)
+
+
+def _sphere_wraps(mm, md):
+    """The sphere wraps of :func:`_wraps`, recomputed in their per-segment basis (wrapping.sphere_basis) and
+    written over what the cylinder pass gave them (same layout: ``ww.world`` rows 3 c + i, columns k nw + w)."""
+    ww = md._w_wrap
+    core = ww.core
+    ws, wc = mm._wrap_sphere_index, mm._wrap_sphere_cyl
+    xa = md.attachment_positions
+    centre = ww.minv[wc, :, 3]  # the sphere's centre in the world
+    p, q = xa[mm.wrap_start[ws]] - centre, xa[mm.wrap_end[ws]] - centre
+    basis = sphere_basis(p, q)
+    res = wrap_cylinder(np.einsum("sij,sj->si", basis, p), np.einsum("sij,sj->si", basis, q),
+                        mm.wrap_radius[ws], 1.0)
+    world = ww.world.reshape(-1, 3, 4, mm.n_wrapped)
+    for k, (local, shift) in enumerate(((res.tangent_point_1, centre), (res.tangent_point_2, centre),
+                                         (res.direction_1, 0.0), (res.direction_2, 0.0))):
+        world[wc, :, k, ws] = np.einsum("sji,sj->si", basis, local) + shift
+    core.length[ws] = res.length
+    core.wrapped[ws] = res.wrapped
+    core.inside[ws] = res.inside
+    core.theta[ws] = res.wrap_angle
 
 
 def _rows(mm, md, directions):
@@ -359,7 +385,7 @@ def infer_wrapping_sides(mmodel: MuscleModel, model, q_ref, directions=None, dat
         anatomical side.
     directions : mapping of str to array_like (3,), optional
         Per element name (or per cylinder name) a direction *in the cylinder's frame* on whose side
-        of the cylinder the path must pass (e.g. anterior). Elements without one get the side on which
+        of the cylinder the path must pass (sphere wraps have no side: +1) (e.g. anterior). Elements without one get the side on which
         the straight segment passes the axis at q_ref (see :func:`muscles.wrapping.choose_wrapping_side`).
     data : pinocchio.Data, optional
 
@@ -386,11 +412,14 @@ def infer_wrapping_sides(mmodel: MuscleModel, model, q_ref, directions=None, dat
     sides = np.empty(nw, dtype=int)
     directions = {} if directions is None else dict(directions)
     for iw, ie in enumerate(mmodel.wrap_element):
+        if mmodel.wrap_is_sphere[iw]:
+            sides[iw] = 1  # no side to choose (muscles.wrapping.sphere_basis)
+            continue
         name = mmodel.names[ie]
-        cyl = mmodel.wrap_cylinder[iw]
+        cyl = mmodel.wrap_surface[iw]
         d = directions.get(name, directions.get(cyl))
         if d is not None:
-            cyl_def = next(c for c in mmodel.cylinders if c.name == cyl)
+            cyl_def = next(c for c in mmodel.surfaces if c.name == cyl)
             d = cylinder_basis(cyl_def.axis) @ np.asarray(d, dtype=float)
         try:
             sides[iw] = choose_wrapping_side(p[iw], qq[iw], d)
@@ -411,6 +440,26 @@ def resolve_wrapping_sides(mmodel: MuscleModel, model, q_ref, directions=None, o
     if only_unset:
         sides = np.where(mmodel.wrap_side == 0, sides, mmodel.wrap_side).astype(int)
     return mmodel.with_wrapping_sides(model, sides)
+
+
+def wrap_arc(mmodel: MuscleModel, mdata: MuscleData, w: int, n_points: int) -> np.ndarray:
+    """World points (n_points, 3), m, from T1 to T2 along the arc of wrap ``w`` (index into ``wrap_element``) on
+    its surface: the helix on a cylinder, the great circle on a sphere; after :func:`compute_lengths` or
+    :func:`compute_paths` filled ``mdata``. For drawing the path and testing it against bone meshes."""
+    b = mmodel.wrap_body[w]
+    rot = mdata.body_rotations[b]
+    centre = mdata.body_translations[b] + rot @ mmodel.wrap_centre[w]
+    if mmodel.wrap_is_sphere[w]:
+        xa = mdata.attachment_positions
+        basis = sphere_basis((xa[mmodel.wrap_start[w]] - centre)[None], (xa[mmodel.wrap_end[w]] - centre)[None])[0]
+    else:
+        basis = mmodel.wrap_basis[w] @ rot.T  # rows: the cylinder's e1, e2, e3 in the world
+    t1, t2 = (mdata.tangent_points[w] - centre) @ basis.T  # in the surface's coordinates
+    s = np.linspace(0.0, 1.0, n_points)
+    angle = np.arctan2(t1[1], t1[0]) + mmodel.wrap_side[w] * mdata.wrap_angles[w] * s
+    radius = mmodel.wrap_radius[w]
+    local = np.stack([radius * np.cos(angle), radius * np.sin(angle), t1[2] + (t2[2] - t1[2]) * s], axis=1)
+    return local @ basis + centre
 
 
 @dataclass
@@ -511,6 +560,12 @@ def _batch_core(mmodel, rots, trans, jacs, out, sl):
         rc = rots[:, wb]
         basis_w = np.einsum("wij,twkj->twik", mmodel.wrap_basis, rc)  # B_body @ R^T
         centre_w = trans[:, wb] + np.einsum("twij,wj->twi", rc, mmodel.wrap_centre)
+        ws = mmodel._wrap_sphere_index
+        if ws.size:  # per segment and configuration: the plane of the centre, P and Q
+            basis_w = basis_w.copy()
+            basis_w[:, ws] = sphere_basis((xa[:, mmodel.wrap_start[ws]] - centre_w[:, ws]).reshape(-1, 3),
+                                          (xa[:, mmodel.wrap_end[ws]] - centre_w[:, ws]).reshape(-1, 3)
+                                          ).reshape(t, ws.size, 3, 3)
         p = np.einsum("twij,twj->twi", basis_w, xa[:, mmodel.wrap_start] - centre_w).reshape(-1, 3)
         q = np.einsum("twij,twj->twi", basis_w, xa[:, mmodel.wrap_end] - centre_w).reshape(-1, 3)
         res = wrap_cylinder(p, q, np.tile(mmodel.wrap_radius, t), np.tile(mmodel.wrap_side, t))

@@ -1,4 +1,11 @@
-"""Shortest path of a muscle segment over a cylinder, vectorised over many segments.
+"""Shortest path of a muscle segment over a cylinder or a sphere, vectorised over many segments.
+
+A sphere is handled as a cylinder whose axis is the normal of the plane through its centre and the two
+path points (:func:`sphere_basis`): the sphere's geodesic lies in that plane, and there the sphere's
+great circle is the cylinder's cross-section, so the cylinder formulas below with both points at axial
+coordinate 0 give the sphere's path exactly (side +1: the shorter way round, the angle at the centre
+between P and Q being below pi). The envelope property holds as for the cylinder (the tangent points
+minimise the length over the sphere), so the path layer's moment arms are exact for spheres too.
 
 Geometry, in the coordinates of one cylinder (origin on the axis at the cylinder's centre, unit
 vectors ``e1, e2`` spanning the cross-section, ``e3`` = the axis; all lengths in m):
@@ -57,7 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CylinderWrapResult", "wrap_cylinder", "choose_wrapping_side", "cylinder_basis"]
+__all__ = ["CylinderWrapResult", "wrap_cylinder", "choose_wrapping_side", "cylinder_basis", "sphere_basis"]
 
 _TWO_PI = 2.0 * np.pi
 _ANGLE_SLACK = 1e-12  # rad: round-off tolerance so that theta = -1e-16 does not become 2 pi
@@ -119,6 +126,36 @@ def cylinder_basis(axis):
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(e3, e1)
     return np.vstack([e1, e2, e3])
+
+
+def sphere_basis(p, q):
+    """Per segment, the basis rows ``(e1, e2, e3)`` in which a sphere wrap is a cylinder wrap.
+
+    Parameters
+    ----------
+    p, q : ndarray, shape (n, 3)
+        Path points k and k+1 relative to the sphere's centre (any frame), m.
+
+    Returns
+    -------
+    ndarray, shape (n, 3, 3)
+        Rows e1 along P, e3 along P x Q (the normal of the plane of the centre, P and Q), e2 = e3 x e1, so
+        that P has coordinates (|P|, 0, 0) and Q (Q.e1, Q.e2 >= 0, 0): the geodesic travels counter-clockwise
+        about e3 (side +1). When P, the centre and Q are collinear any plane through them holds a geodesic;
+        e3 is then a fixed normal of P. A point at the centre takes e1 = x.
+    """
+    p = np.asarray(p, dtype=float)
+    q = np.asarray(q, dtype=float)
+    dp = np.linalg.norm(p, axis=1)
+    e1 = np.where(dp[:, None] > _TINY, p / np.maximum(dp, _TINY)[:, None], [[1.0, 0.0, 0.0]])
+    n = np.cross(p, q)
+    nn = np.linalg.norm(n, axis=1)
+    collinear = nn <= 1e-12 * np.maximum(dp * np.linalg.norm(q, axis=1), _TINY)
+    helper = np.where(np.abs(e1[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+    n = np.where(collinear[:, None], np.cross(e1, helper), n)
+    e3 = n / np.linalg.norm(n, axis=1)[:, None]
+    e2 = np.cross(e3, e1)
+    return np.stack([e1, e2, e3], axis=1)
 
 
 def wrap_cylinder(p, q, radius, side):

@@ -656,12 +656,13 @@ def main(argv=None):
             "",
             "Peaks in %BW (right / left); reserves: frames with any reserve above 1 N·m, and reserve events at "
             "hip rotation (r / l); LP: frames no muscle forces within bounds can balance (r / l). The refinement "
-            "sets are those named; every run is otherwise the default demo. This page's refinements add one "
-            "LP-infeasible frame per leg (hip extended): over the via point below the trochanter the TFL's "
+            "sets are those named; every run is otherwise the default demo. The refinements of bone_clearance.toml "
+            "and hip_abductors.toml add LP-infeasible frames on the right leg (hip extended): over the via point below the trochanter the TFL's "
             "rotation moment arm at −15° flexion is −0.6 cm (−0.2 straight), and the gluteus minimus over its "
             "trochanteric cylinder is 1–2 mm more external there: consequences of the bone and the cited "
-            "routing, not chosen by these numbers (which were computed after the choice). They lower the left "
-            "hip and the right knee peaks. TLEM 2.1's origins (`tlem21_origins.toml`, adopted for De Pieri et al. "
+            "routing, not chosen by these numbers (which were computed after the choice); the deep rotators over "
+            "the femoral head's sphere (bone_clearance.toml) add one more (24 -> 25) and change no peak by more "
+            "than 1 %BW. They lower the left hip and the right knee peaks. TLEM 2.1's origins (`tlem21_origins.toml`, adopted for De Pieri et al. "
             "2018's MRI comparison) remove a third of the LP-infeasible frames and lower the knee peaks.",
             "",
             "| refinements | hip | knee | hip without LP-infeasible | knee without | reserve frames | hip-rotation reserves | LP-infeasible |",

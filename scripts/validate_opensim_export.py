@@ -118,7 +118,7 @@ def compare(tlem_model, osim_model, state, postures: int, seed: int):
     mdata = MuscleData(mm)
     out = {"pose_translation": [], "pose_rotation": [], "length": [], "moment_arm": [], "tlem_length": [],
            "tlem_moment_arm": [], "inside": [], "fd_moment_arm": [], "surface": [], "pairs": pairs}
-    cylinders = {c.name: c for c in mm.cylinders}
+    surfaces = {c.name: c for c in mm.surfaces}
     spanned = sorted({v for _, v in pairs})
     for _ in range(postures):
         q = tlem_model.random_configuration(rng)
@@ -142,16 +142,18 @@ def compare(tlem_model, osim_model, state, postures: int, seed: int):
         inside = np.zeros(mm.n_elements, bool)
         inside[mm.wrap_element] = paths.inside  # a path point inside its cylinder (see muscles.wrapping)
         out["inside"].append(inside)
-        surface = np.full(mm.n_elements, np.inf)  # nearest end of the wrapped segment: distance to the axis / radius
-        for i in mm.wrap_element:
+        # nearest end of the wrapped segment: distance to the cylinder's axis (or the sphere's centre) / radius
+        surface = np.full(mm.n_elements, np.inf)
+        for w, i in enumerate(mm.wrap_element):
             element = mm.elements[int(i)]
-            cylinder = cylinders[element.wrap.cylinder]
-            placement = pd.oMf[pm.getFrameId(cylinder.frame)]
+            wrapped_on = surfaces[element.wrap.surface]
+            placement = pd.oMf[pm.getFrameId(wrapped_on.frame)]
             start = mm.element_point_start[int(i)] + element.wrap.segment
             for point in paths.point_positions[start:start + 2]:
-                local = placement.actInv(point) - cylinder.centre
-                radial = np.linalg.norm(local - (local @ cylinder.axis) * cylinder.axis)
-                surface[int(i)] = min(surface[int(i)], radial / cylinder.radius)
+                local = placement.actInv(point) - wrapped_on.centre
+                if not mm.wrap_is_sphere[w]:
+                    local = local - (local @ wrapped_on.axis) * wrapped_on.axis
+                surface[int(i)] = min(surface[int(i)], np.linalg.norm(local) / wrapped_on.radius)
         out["surface"].append(surface)
         osim_lengths = np.array([e.getLength(state) for e in elements])
         osim_arms = np.array([elements[i].computeMomentArm(state, coordinate[v]) for i, v in pairs])
@@ -296,6 +298,10 @@ def page(tlem_model, result, postures, seed, source, seconds, curves, dynamics=N
     pair_ok_outside = np.array([np.all((np.abs(length[:, i]) <= LENGTH_TOL_M) | inside[:, i])
                                 and np.all((np.abs(arm[:, k]) <= MOMENT_ARM_TOL_M) | inside[:, i])
                                 for k, (i, _) in enumerate(pairs)])
+    mm = tlem_model.muscles.mmodel
+    on_sphere = np.zeros(mm.n_elements, bool)
+    on_sphere[np.asarray(mm.wrap_element)[mm.wrap_is_sphere]] = True
+    sphere_pairs = np.array([on_sphere[i] for i, _ in pairs])
     worst_length = np.argsort(-np.abs(length).max(axis=0))[:10]
     worst_arm = np.argsort(-np.abs(arm).max(axis=0))[:10]
     lines = [
@@ -363,6 +369,12 @@ def page(tlem_model, result, postures, seed, source, seconds, curves, dynamics=N
         "geodesic (the unrolled cylinder, `muscles.wrapping`), the shortest path on the wrapping side, so any other "
         "construction is longer: of the wrapped samples with no point inside and a length difference above 0.1 mm, "
         f"OpenSim's is the longer in {longer} of {differing}.",
+        "",
+        f"The {on_sphere.sum()} elements that wrap over the femoral head's sphere (a `WrapSphere`, all quadrants; "
+        "tlem's sphere geodesic, `muscles.Sphere`): largest length difference "
+        f"{np.abs(length[:, on_sphere]).max() * 1e3:.3f} mm, {np.mean(np.abs(arm[:, sphere_pairs]) <= MOMENT_ARM_TOL_M) * 100:.2f} % "
+        "of their moment arms (`computeMomentArm`) within 2 mm, largest "
+        f"{np.abs(arm[:, sphere_pairs]).max() * 1e3:.2f} mm.",
         "",
         f"Samples with a point inside the cylinder: {inside.sum()} of {inside.size} lengths "
         f"({inside.mean() * 100:.2f} %). Without them {outside_length * 100:.3f} % of the lengths are within 1 mm and "

@@ -25,6 +25,7 @@ import tomllib
 from scipy.spatial import ConvexHull
 
 import tlem
+from muscles import compute_lengths
 from tlem.analyses import bone_clearance as bc
 from tlem.analyses.moment_arms import moment_arm_curve
 from tlem.model.build import build_model
@@ -94,7 +95,7 @@ def check(model, step):
 
 # Why a remaining element still crosses bone, by its part (the reasons of the section "What is left, and why")
 HAMSTRINGS = ("semimembranosus", "semitendinosus", "biceps_femoris_caput_longum")
-DEEP_HIP = ("gemellus", "obturator", "quadratus_femoris", "gluteus_medius_posterior", "piriformis", "gluteus_minimus")
+HEAD_SPHERE = ("gemellus", "obturator", "quadratus_femoris")  # wrap the femoral head's sphere (bone_clearance.toml)
 
 
 def reason(part: str, bone: str, n: int, n_postures: int, posture: str) -> str:
@@ -107,10 +108,38 @@ def reason(part: str, bone: str, n: int, n_postures: int, posture: str) -> str:
                 "element is missing (each has its one cylinder at the knee)")
     if part.startswith("gluteus_maximus"):
         return "the piece after its pelvic cylinder at deep hip flexion; Table A5 gives it one cylinder"
-    if part.startswith(DEEP_HIP):
-        return ("crosses the proximal femur (head, neck, trochanter) where in vivo it wraps it: a sphere about the hip "
-                "centre on the femur would fit, the muscle path code has cylinders only")
+    if part.startswith(HEAD_SPHERE) and bone.startswith("femur"):
+        return ("wraps the femoral head's sphere; left: the stretch from the head to its insertion, across the neck "
+                "or the greater trochanter in hip rotation (a second surface, for the neck, would be needed: the path "
+                "code takes one per element)")
+    if part.startswith(HEAD_SPHERE):
+        return ("at the pelvis near its origin (ischial spine, lesser sciatic notch), before the femoral head: no "
+                "wrapping surface there in TLEM 2.0")
+    if part == "gluteus_medius_posterior":
+        return ("crosses the greater trochanter in deep hip flexion (90-120 deg), beyond the femoral head: not given "
+                "the head's sphere, and TLEM 2.0 has no surface for the trochanter")
+    if part == "piriformis":
+        return ("crosses the pelvis near its origin (greater sciatic notch) in hip rotation: not given the head's "
+                "sphere, which does not change that stretch")
     return f"no wrapping surface in TLEM 2.0 for this stretch (deepest at {posture})"
+
+
+def largest_sphere_angle(model, postures) -> dict[str, float]:
+    """Per sphere-wrapped element, the largest angle (deg) at the sphere's centre between the wrapped segment's two
+    points over ``postures``: near 180 deg the sphere's geodesic swings over it (docs/muscle_file_format.md)."""
+    mm = model.muscles.mmodel
+    md, data = mm.createData(), model.pin_model.createData()
+    ws = np.flatnonzero(mm.wrap_is_sphere)
+    out = np.zeros(len(ws))
+    for _, q in postures:
+        compute_lengths(mm, md, model.pin_model, data, q)
+        body = mm.wrap_body[ws]
+        centre = md.body_translations[body] + np.einsum("wij,wj->wi", md.body_rotations[body], mm.wrap_centre[ws])
+        a = md.attachment_positions[mm.wrap_start[ws]] - centre
+        b = md.attachment_positions[mm.wrap_end[ws]] - centre
+        cos = np.einsum("ij,ij->i", a, b) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+        out = np.maximum(out, np.rad2deg(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return {mm.names[mm.wrap_element[w]]: float(g) for w, g in zip(ws, out)}
 
 
 def walk_postures(model):
@@ -140,6 +169,7 @@ def main(argv=None):
     *_, rows0, seconds0 = check(published, args.step)
     elements, meshes, postures, rows, seconds = check(model, args.step)
     walk = walk_postures(model)
+    sphere_angles = largest_sphere_angle(model, walk)
     walk_rows = [r for r in bc.summarise(bc.clearance(model, walk, elements=elements, meshes=meshes))
                  if r.kind == bc.THROUGH]
     through = [r for r in rows if r.kind == bc.THROUGH]
@@ -263,7 +293,8 @@ def main(argv=None):
         "",
         f"- femoral head: least-squares sphere through the vertices within 30 mm of the hip centre: centre "
         f"{np.round(sphere_centre, 4).tolist()} ({1000 * np.linalg.norm(sphere_centre - ds.joints['hip'].centre['femur']):.1f} mm "
-        f"from the hip centre of segments.json), radius {1000 * sphere_radius:.1f} mm.",
+        f"from the hip centre of segments.json), radius {1000 * sphere_radius:.2f} mm: the sphere `femoral_head` "
+        "(gemelli, obturators, quadratus femoris).",
         f"- medial condyle: circle through the posterior-distal outline (convex hull, plane normal to the knee axis), "
         f"centre {np.round(cm[0], 5).tolist()}, radius {1000 * cm[1]:.1f} mm (largest residual {1000 * cm[2]:.1f} mm); "
         f"the cylinder `medial_femoral_condyle` (semimembranosus, semitendinosus) has this radius plus "
@@ -359,25 +390,27 @@ def main(argv=None):
         f"{arms0['semimembranosus_r knee 0']:.1f} to {arms1['semimembranosus_r knee 0']:.1f} cm (at 60°: "
         f"{arms0['semimembranosus_r knee 60']:.1f} → {arms1['semimembranosus_r knee 60']:.1f}), because the "
         "line now stays behind the condyle.",
-        "- **Hip, posterior and deep (not refined):** the gluteus maximus (the piece after its pelvic cylinder, "
-        "to the femur, at 90–120° flexion: outside the range of gait, and the elements already have their one "
-        "cylinder, Table A5), the gemelli, the obturator internus, the quadratus femoris, the obturator externus "
-        "and the posterior gluteus medius cross "
-        "the proximal femur (neck, head or trochanter) in hip flexion, adduction or rotation, where in vivo they "
-        f"lie on and wrap around it (gemellus superior 1 as published: {example['gemellus_superior_1_r']}, "
-        "through the head and neck). Tried and not kept: a cylinder of the head's radius (23.5 mm) through the "
-        "hip centre, axis vertical, passed posteriorly. Fixed in the femur, its infinite axis swings towards the "
-        "muscles' pelvic origins beyond 70° flexion (origins inside the cylinder, moment-arm jumps: `tlem "
-        "check-paths` fails); fixed in the pelvis, it clears the generic model's sweep (femur depths ≤ 3.6 mm) "
-        "but not a scaled subject, whose femur (head) and pelvis scale by different factors and whose hip centre "
-        "moves (Harrington): on subject01's walk the gemellus superior still reaches 10 mm, the obturator "
-        "internus 7.5 mm. The quadratus femoris runs below the head to the intertrochanteric crest (with that "
-        "cylinder it became a 4.6 cm hip flexor at 15° extension), the obturator externus below and in front of "
-        "the neck. A sphere about the hip centre on the femur would fit all of them; the path code has "
-        "cylinders only. Which surfaces De Pieri "
-        "et al. (2018, PLoS ONE 13:e0204109) and AnyBody's TLEM 2.1 use per muscle could not be read here (only "
-        "the abstract was available), so no shape or size is proposed from them. The gluteus medius, minimus and "
-        "tensor fasciae latae are refined in hip_abductors.toml (another change), not here.",
+        "- **Hip, posterior and deep (refined: the femoral head's sphere):** the gemelli, the obturator internus "
+        "and externus and the quadratus femoris lie on the capsule over the femoral head and neck in vivo; their "
+        f"straight lines cut through the head (gemellus superior 1 as published: {example['gemellus_superior_1_r']}, "
+        "and on every frame of subject01's walk). They now wrap over the head's least-squares sphere (above), fixed "
+        "in the femur, along the sphere's geodesic (`muscles.Sphere`; the path lies in the plane of the centre and "
+        "its two points, so there is no side to choose). Tried before and not kept: a cylinder of the head's "
+        "radius through the hip centre, whose infinite axis, fixed in the femur, swung towards the muscles' pelvic "
+        "origins beyond 70° flexion (origins inside it), and which, fixed in the pelvis, did not follow a scaled "
+        "subject's femur. What the sphere leaves: the stretch from the head to the insertion (the trochanteric "
+        "fossa, the intertrochanteric crest) across the neck or the greater trochanter in hip rotation "
+        "(gemellus superior, quadratus femoris 4), and the obturator internus at the lesser sciatic notch, where "
+        "in vivo it turns round the ischium. Where the two points lie on nearly opposite sides of the head (the "
+        "angle at the centre near 180°: the gemellus superior at 30° abduction with about 40° internal rotation) "
+        "the geodesic swings over the head within a few degrees and `tlem check-paths` flags a moment-arm jump; "
+        f"on subject01's walk that angle stays below {max(sphere_angles.values()):.0f}° "
+        f"({max(sphere_angles, key=sphere_angles.get)}). "
+        "Not given the sphere: the piriformis (it crosses the pelvis near its origin, which the sphere does not "
+        "change) and the posterior gluteus medius (the greater trochanter in deep flexion, beyond the head). "
+        "Which surfaces De Pieri et al. (2018, PLoS ONE 13:e0204109) and AnyBody's TLEM 2.1 use per muscle could "
+        "not be read here (only the abstract was available). The gluteus medius, minimus and tensor fasciae latae "
+        "are refined in hip_abductors.toml (another change), not here.",
         "- **Tensor fasciae latae** crosses the femur at deep knee flexion: a straight line from the anterior "
         "superior iliac spine to Gerdy's tubercle has no iliotibial-tract path; Delp et al. (1990)'s model "
         "(OpenSim gait2392, sites tfl_r-P2, tfl_r-P3) routes it through two femoral via points, one "

@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from muscles import MuscleData, compute_paths
+from muscles import MuscleData, Sphere, compute_paths
 from muscles.hill import SIGMA_GAIT
 from tlem.cli import main
 from tlem.model.markersets import MarkerPlacement
@@ -87,7 +87,7 @@ def test_muscles_points_wraps_and_parameters(tlem_model, root):
     hill = tlem_model.muscles.hill_parameters()  # the run's source of the Hill parameters
     muscles = {m.get("name"): m for m in root.iter("Millard2012EquilibriumMuscle")}
     assert list(muscles) == list(tlem_model.muscles.names) and len(muscles) == 332
-    cylinders = {w.get("name"): w for w in root.iter("WrapCylinder")}
+    surfaces = {w.get("name"): w for kind in ("WrapCylinder", "WrapSphere") for w in root.iter(kind)}
     for element in mm.elements:
         m = muscles[element.name]
         points = m.findall("GeometryPath/PathPointSet/objects/PathPoint")
@@ -103,10 +103,13 @@ def test_muscles_points_wraps_and_parameters(tlem_model, root):
         if wraps:
             k = element.wrap.segment
             assert _floats(wraps[0].findtext("range")).tolist() == [k + 1, k + 2]
-            cylinder = cylinders[wraps[0].findtext("wrap_object")]
-            tlem_cylinder = next(c for c in mm.cylinders if c.name == element.wrap.cylinder)
-            assert float(cylinder.findtext("radius")) == pytest.approx(tlem_cylinder.radius)
-    assert sum(1 for e in mm.elements if e.wrap is not None) == len(cylinders)
+            surface = surfaces[wraps[0].findtext("wrap_object")]
+            tlem_surface = next(c for c in mm.surfaces if c.name == element.wrap.surface)
+            assert surface.tag == ("WrapSphere" if isinstance(tlem_surface, Sphere) else "WrapCylinder")
+            assert float(surface.findtext("radius")) == pytest.approx(tlem_surface.radius)
+            np.testing.assert_allclose(_floats(surface.findtext("translation")), tlem_surface.centre, atol=1e-12)
+    assert sum(1 for e in mm.elements if e.wrap is not None) == len(surfaces)
+    assert any(s.tag == "WrapSphere" for s in surfaces.values())
 
 
 def test_tendon_slack_lengths_are_the_gait_runs(tlem_model, root):
@@ -195,10 +198,10 @@ def test_wrap_quadrant_holds_tlem_path(tlem_model, root):
     cylinders = {w.get("name"): w for w in root.iter("WrapCylinder")}
     checked = 0
     for w, i in enumerate(mm.wrap_element):
-        if not md.wrapped[w] or md.inside[w]:
+        if not md.wrapped[w] or md.inside[w] or mm.wrap_is_sphere[w]:  # a WrapSphere has no quadrant
             continue
         element = mm.elements[int(i)]
-        name = f"{element.name}_{element.wrap.cylinder}"
+        name = f"{element.name}_{element.wrap.surface}"
         xml = cylinders[name]
         a, b, c = _floats(xml.findtext("xyz_body_rotation"))
         rotation = rotation_about(np.eye(3)[0], a) @ rotation_about(np.eye(3)[1], b) @ rotation_about(np.eye(3)[2], c)
@@ -284,3 +287,7 @@ def test_opensim_loads_and_agrees(tlem_model, exported):
     np.testing.assert_allclose(result["moment_arm"][:, unwrapped], 0.0, atol=1e-8)
     np.testing.assert_allclose(result["fd_moment_arm"][:, unwrapped], 0.0, atol=1e-8)
     assert np.abs(result["tlem_moment_arm"][:, unwrapped]).max() > 0.05  # not a comparison of zeros
+    # over the femoral head's sphere OpenSim's WrapSphere is the same geodesic: an independent implementation
+    mm = tlem_model.muscles.mmodel
+    on_sphere = np.asarray(mm.wrap_element)[mm.wrap_is_sphere]
+    assert on_sphere.size and np.abs(result["length"][:, on_sphere]).max() < 1e-9

@@ -12,6 +12,7 @@ from muscles import (
     MuscleElement,
     MuscleModel,
     PathPoint,
+    Sphere,
     Wrap,
     compute_lengths,
     compute_paths,
@@ -85,6 +86,7 @@ def build_muscles(model, seed=1, n_random=40):
         Cylinder("hip_roll", "pelvis", [0.02, -0.08, 0.09], [0.0, 0.1, 1.0], 0.04),
         Cylinder("patella_roll", "patella", [0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.015),
         Cylinder("world_post", "universe", [0.3, 0.0, 0.0], [0.0, 1.0, 0.0], 0.05),
+        Sphere("head", "femur", [0.01, 0.02, -0.01], 0.03),
     ]
     elements = [
         # over the femoral condyles: femur (anterior, proximal) -> tibia (anterior, distal)
@@ -103,6 +105,10 @@ def build_muscles(model, seed=1, n_random=40):
                       Wrap("patella_roll", 1, -1), {"pcsa": 1e-3}, {"group": "quad"}),
         MuscleElement("world_strap", (PathPoint("universe", [0.45, 0.1, 0.0]), PathPoint("foot", [0.05, 0.0, 0.02])),
                       Wrap("world_post", 0, +1), {}, {"group": "other"}),
+        # over a sphere on the femur, from the pelvis behind it (the side is not the definition's: +1)
+        MuscleElement("rotator_like", (PathPoint("pelvis", [-0.07, 0.0, 0.02]), PathPoint("pelvis", [-0.06, -0.09, 0.05]),
+                                       PathPoint("femur", [0.045, 0.0, 0.01])),
+                      Wrap("head", 1, 0), {"pcsa": 1e-3}, {"group": "rotator"}),
     ]
     frames = ["universe", "pelvis", "femur", "femur_distal", "tibia", "foot", "patella"]
     for i in range(n_random):
@@ -364,7 +370,7 @@ def test_invalid_definitions_are_rejected(leg):
     model = leg[0]
     with pytest.raises(ValueError, match="no Pinocchio frame"):
         MuscleModel(model, [MuscleElement("a", (PathPoint("nope", [0, 0, 0]), PathPoint("femur", [0, 0, 0])))])
-    with pytest.raises(ValueError, match="no cylinder"):
+    with pytest.raises(ValueError, match="no wrapping surface"):
         MuscleModel(model, [MuscleElement("a", (PathPoint("pelvis", [0, 0, 0]), PathPoint("femur", [0, 0, 0])),
                                           Wrap("missing", 0, 1))])
     with pytest.raises(ValueError, match="out of range"):
@@ -378,8 +384,8 @@ def test_wrapping_sides_resolved_from_reference(leg):
     model, data, mmodel, mdata = leg
     # forget the sides, then recover them from a reference posture and anatomical directions
     unset = MuscleModel(model, [MuscleElement(e.name, e.points, None if e.wrap is None else
-                                              Wrap(e.wrap.cylinder, e.wrap.segment, 0), e.parameters, e.tags)
-                                for e in mmodel.elements], mmodel.cylinders, mmodel.driven_frames)
+                                              Wrap(e.wrap.surface, e.wrap.segment, 0), e.parameters, e.tags)
+                                for e in mmodel.elements], mmodel.surfaces, mmodel.driven_frames)
     q0 = pin.neutral(model)
     with pytest.raises(ValueError, match="side not chosen"):
         compute_paths(unset, unset.createData(), model, data, q0)
@@ -411,3 +417,90 @@ def test_batch_equals_single_configuration(leg):
         np.testing.assert_allclose(batch.velocities[k], mdata.velocities, atol=1e-13)
         np.testing.assert_array_equal(batch.wrapped[k], mdata.wrapped)
     assert np.abs(batch.moment_arms).max() > 1e-3
+
+
+def _sphere_path_length(p, q, c, r):
+    """Shortest path from p to q around the sphere (c, r), from the angles at the centre (independent of
+    muscles.wrapping): straight when the chord clears the sphere, else tangent + great-circle arc + tangent."""
+    a, b = p - c, q - c
+    da, db = np.linalg.norm(a), np.linalg.norm(b)
+    gamma = np.arccos(np.clip(a @ b / (da * db), -1.0, 1.0))
+    arc = gamma - np.arccos(r / da) - np.arccos(r / db)
+    if arc <= 0.0:
+        return float(np.linalg.norm(q - p)), False
+    return float(np.sqrt(da**2 - r**2) + np.sqrt(db**2 - r**2) + r * arc), True
+
+
+def test_sphere_wrap_is_the_sphere_geodesic(leg):
+    """Over random configurations the sphere-wrapped segment's length is the independent geodesic, wrapped
+    in some configurations and straight in others; a sphere wrap's side is always +1 whatever the definition."""
+    model, data, mmodel, mdata = leg
+    i = mmodel.index("rotator_like")
+    w = list(mmodel.wrap_element).index(i)
+    assert mmodel.wrap_is_sphere[w] and mmodel.wrap_side[w] == 1.0 and mmodel.wrap_is_sphere.sum() == 1
+    sphere = next(s for s in mmodel.surfaces if s.name == "head")
+    fid = model.getFrameId("femur")
+    rng = np.random.default_rng(5)
+    seen = {True: 0, False: 0}
+    for _ in range(60):
+        q = random_configuration(model, rng)
+        compute_paths(mmodel, mdata, model, data, q)
+        pin.updateFramePlacements(model, data)
+        centre = data.oMf[fid].act(sphere.centre)
+        pts = mdata.point_positions[mmodel.element_point_start[i]:mmodel.element_point_start[i + 1]]
+        expected, wrapped = _sphere_path_length(pts[1], pts[2], centre, sphere.radius)
+        if mdata.inside[w]:
+            continue
+        assert mdata.wrapped[w] == wrapped
+        np.testing.assert_allclose(mdata.lengths[i], np.linalg.norm(pts[1] - pts[0]) + expected, atol=1e-12)
+        if wrapped:  # tangent points on the sphere
+            np.testing.assert_allclose(np.linalg.norm(mdata.tangent_points[w] - centre, axis=1), sphere.radius, atol=1e-12)
+        seen[wrapped] += 1
+    assert seen[True] >= 5 and seen[False] >= 5, seen
+
+
+def test_version_1_files_are_read(tmp_path, leg):
+    """Files of format version 1 ("cylinders", wrap "cylinder") load to the same model."""
+    model, data, mmodel, mdata = leg
+    d = mmodel.to_dict()
+    d["version"] = 1
+    d["cylinders"] = [c for c in d.pop("surfaces") if c.pop("shape") == "cylinder"]
+    kept = [e for e in d["elements"] if e["wrap"] is None or e["wrap"]["surface"] != "head"]
+    for e in kept:
+        if e["wrap"] is not None:
+            e["wrap"]["cylinder"] = e["wrap"].pop("surface")
+    d["elements"] = kept
+    old = MuscleModel.from_dict(json.loads(json.dumps(d)), model)
+    assert old.n_elements == mmodel.n_elements - 1 and not old.wrap_is_sphere.any()
+    assert [s.name for s in old.surfaces] == [s.name for s in mmodel.surfaces if isinstance(s, Cylinder)]
+
+
+def test_wrap_arc_runs_on_the_surface_from_t1_to_t2(leg):
+    """wrap_arc: ends at the tangent points, every point on its cylinder or sphere, and its polyline's length
+    converges to the arc's (the wrapped length minus the two straight parts)."""
+    from muscles import wrap_arc
+
+    model, data, mmodel, mdata = leg
+    rng = np.random.default_rng(8)
+    checked = {"cylinder": 0, "sphere": 0}
+    for _ in range(40):
+        compute_paths(mmodel, mdata, model, data, random_configuration(model, rng))
+        for w in np.flatnonzero(mdata.wrapped & ~mdata.inside):
+            arc = wrap_arc(mmodel, mdata, w, 400)
+            np.testing.assert_allclose(arc[[0, -1]], mdata.tangent_points[w], atol=1e-12)
+            b = mmodel.wrap_body[w]
+            rot, origin = mdata.body_rotations[b], mdata.body_translations[b]
+            rel = arc - (origin + rot @ mmodel.wrap_centre[w])
+            if mmodel.wrap_is_sphere[w]:
+                distance = np.linalg.norm(rel, axis=1)
+            else:
+                axis = mmodel.wrap_basis[w][2] @ rot.T  # the cylinder axis in the world
+                distance = np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)
+            np.testing.assert_allclose(distance, mmodel.wrap_radius[w], atol=1e-12)
+            xa = mdata.attachment_positions
+            p, q = xa[mmodel.wrap_start[w]], xa[mmodel.wrap_end[w]]
+            t1, t2 = mdata.tangent_points[w]
+            arc_length = mdata.segment_lengths[mmodel.wrap_position[w]] - np.linalg.norm(t1 - p) - np.linalg.norm(q - t2)
+            np.testing.assert_allclose(np.linalg.norm(np.diff(arc, axis=0), axis=1).sum(), arc_length, rtol=1e-4)
+            checked["sphere" if mmodel.wrap_is_sphere[w] else "cylinder"] += 1
+    assert min(checked.values()) >= 5, checked

@@ -91,7 +91,7 @@ cylinder = {{name = "head_test", segment = "femur", centre_m = {list(map(float, 
     mm = model.muscles.mmodel
     for side in "rl":
         e = mm.elements[mm.index(f"rectus_femoris_1_{side}")]
-        assert e.wrap.cylinder == f"head_test_{side}"
+        assert e.wrap.surface == f"head_test_{side}"
     lengths = model.muscles.lengths(model.neutral_configuration())
     assert np.isfinite(lengths).all()
     i, j = mm.index("rectus_femoris_1_r"), mm.index("rectus_femoris_1_l")

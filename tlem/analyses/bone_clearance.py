@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from muscles.model import MuscleData
-from muscles.path import compute_lengths
+from muscles.path import compute_lengths, wrap_arc
 from tlem.model.meshes import body_meshes, body_placements
 
 DEPTH_THRESHOLD_M = 0.003
@@ -337,22 +337,9 @@ def polyline_penetrations(mesh: BoneMesh, points) -> list[tuple[int, float, floa
 
 
 def arc_points(mm, md, w: int, step_rad: float = np.deg2rad(10.0)) -> np.ndarray:
-    """World points of the wrapped arc ``w`` (T1 to T2 on its cylinder, a helix), about 10 deg apart, after
+    """World points of the wrapped arc ``w`` (T1 to T2 on its cylinder or sphere), about 10 deg apart, after
     :func:`muscles.path.compute_lengths` filled ``md``."""
-    b = mm.wrap_body[w]
-    rotation, origin = md.body_rotations[b], md.body_translations[b]
-    basis, centre = mm.wrap_basis[w], mm.wrap_centre[w]
-    c = ((md.tangent_points[w] - origin) @ rotation - centre) @ basis.T  # cylinder coordinates, z along the axis
-    theta = np.arctan2(c[:, 1], c[:, 0])
-    delta = float(md.wrap_angles[w])
-    turn = delta if abs(np.angle(np.exp(1j * (theta[0] + delta - theta[1])))) < abs(
-        np.angle(np.exp(1j * (theta[0] - delta - theta[1])))) else -delta
-    n = max(2, int(np.ceil(abs(delta) / step_rad)) + 1)
-    s = np.linspace(0.0, 1.0, n)
-    angle = theta[0] + s * turn
-    radius = mm.wrap_radius[w]
-    cyl = np.column_stack([radius * np.cos(angle), radius * np.sin(angle), c[0, 2] + s * (c[1, 2] - c[0, 2])])
-    return (cyl @ basis + centre) @ rotation.T + origin
+    return wrap_arc(mm, md, w, max(2, int(np.ceil(abs(float(md.wrap_angles[w])) / step_rad)) + 1))
 
 
 def _polyline_through(mesh: BoneMesh, points: np.ndarray, inside: bool):

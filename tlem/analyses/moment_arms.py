@@ -98,7 +98,7 @@ def moment_arm_curve(model, muscle: str, coordinate: str, angles_deg: np.ndarray
 @dataclass
 class PathProblem:
     element: str
-    kind: str  # "nan", "length jump", "moment-arm jump", "inside cylinder", "wrap over pi"
+    kind: str  # "nan", "length jump", "moment-arm jump", "inside surface", "wrap over pi"
     coordinate: str
     angle_deg: float
     detail: str
@@ -122,7 +122,7 @@ def check_paths(model, step_deg: float = 1.0, length_tolerance: float = 2e-4, ar
     coordinates also in pairs (each swept at -30, 0 and +30 degrees of the others, within range).
     Flags, per element: NaN lengths or moment arms; a length change between steps that the moment
     arms do not predict (|dL + (r_k + r_k+1)/2 dq| > ``length_tolerance`` m: a jump); a moment-arm
-    change above ``arm_jump`` m per step; a path end point inside its cylinder; a wrap angle above pi
+    change above ``arm_jump`` m per step; a path end point inside its wrapping surface; a wrap angle above pi
     (a path on the wrong side).
     """
     mu = model.muscles
@@ -161,11 +161,11 @@ def check_paths(model, step_deg: float = 1.0, length_tolerance: float = 2e-4, ar
             for i in np.flatnonzero(bad):
                 report(mu.names[i], "nan", coordinate, angle, "length or moment arm is NaN")
             for w in np.flatnonzero(data.inside):
-                report(mu.names[mm.wrap_element[w]], "inside cylinder", coordinate, angle,
-                       f"a path point lies inside cylinder {mm.wrap_cylinder[w]}")
+                report(mu.names[mm.wrap_element[w]], "inside surface", coordinate, angle,
+                       f"a path point lies inside wrapping surface {mm.wrap_surface[w]}")
             for w in np.flatnonzero(data.wrap_angles > np.pi):
                 report(mu.names[mm.wrap_element[w]], "wrap over pi", coordinate, angle,
-                       f"wrap angle {np.rad2deg(data.wrap_angles[w]):.0f} deg over {mm.wrap_cylinder[w]}")
+                       f"wrap angle {np.rad2deg(data.wrap_angles[w]):.0f} deg over {mm.wrap_surface[w]}")
             r = arms[:, column]
             if previous is not None:
                 l0, r0, a0 = previous

@@ -204,8 +204,8 @@ def apply_scenario(model, scenario: Scenario, settings, path=None) -> AppliedSce
                                                           f"longer exists with {len(new_points)} points; use "
                                                           f"wrap = \"remove\"")
                     elif "via" in ch.values or "origin" in ch.values or "insertion" in ch.values:
-                        wrap = Wrap(wrap.cylinder, wrap.segment, 0)  # side chosen again below
-                described["wrap"] = None if wrap is None else wrap.cylinder
+                        wrap = Wrap(wrap.surface, wrap.segment, 0)  # side chosen again below
+                described["wrap"] = None if wrap is None else wrap.surface
                 described["tension"] = ch.values["tension"]
                 frames = {p.frame for p in new_points}
                 if len(frames) < 2:
@@ -217,7 +217,7 @@ def apply_scenario(model, scenario: Scenario, settings, path=None) -> AppliedSce
                 changed[i] = True
     mmodel = base.mmodel
     if moved:
-        unresolved = MuscleModel(base.pin_model, elements, base.mmodel.cylinders, base.mmodel.driven_frames)
+        unresolved = MuscleModel(base.pin_model, elements, base.mmodel.surfaces, base.mmodel.driven_frames)
         mmodel = resolve_wrapping_sides(unresolved, base.pin_model, model.neutral_configuration(),
                                         directions=wrap_directions(model.dataset))
         # re-tensioning: the surgeon sets the transferred muscle's tension; tlem keeps the element's
@@ -240,7 +240,7 @@ def apply_scenario(model, scenario: Scenario, settings, path=None) -> AppliedSce
     params = HillParameters(pcsa=pcsa, l_ce0=p0.l_ce0, l_t=l_t, alpha0=p0.alpha0, mass=p0.mass, names=names)
     if removed:
         kept = [e for e, k in zip(mmodel.elements, keep) if k]
-        mmodel = MuscleModel(base.pin_model, kept, mmodel.cylinders, mmodel.driven_frames)
+        mmodel = MuscleModel(base.pin_model, kept, mmodel.surfaces, mmodel.driven_frames)
         params = params.take(np.flatnonzero(keep))
         notes.append(f"{len(removed)} elements with F_max factor 0 are left out of the load sharing (force 0)")
     muscles = TlemMuscles(mmodel, base.pin_model) if (moved or removed) else base

@@ -1,4 +1,4 @@
-"""``tlem check-paths``: sweep the joints and report muscle paths that jump, enter a cylinder or give NaN."""
+"""``tlem check-paths``: sweep the joints and report muscle paths that jump, enter a wrapping surface or give NaN."""
 
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ def run(args) -> int:
     console.print(f"checked {len(model.muscles.names)} elements over {result.sweeps} sweeps "
                   f"({result.configurations} configurations, {args.step:g} deg steps)")
     if result.ok:
-        console.print("[green]no problems: no NaN, no jumps, no path inside its cylinder[/green]")
+        console.print("[green]no problems: no NaN, no jumps, no path inside its wrapping surface[/green]")
         return 0
     console.print(problems_table(result.problems))
     return 1
@@ -142,7 +142,7 @@ def problems_table(problems):
 def register(subparsers) -> None:
     parser = subparsers.add_parser("check-paths", help="sweep every coordinate and report muscle path problems",
                                    description="Sweep every coordinate over its range and report muscle paths that give "
-                                               "NaN, jump, or pass inside their wrapping cylinder (exit status 1 if any).")
+                                               "NaN, jump, or pass inside their wrapping surface (exit status 1 if any).")
     parser.add_argument("--step", type=float, default=None, help="sweep step in degrees (default 1; with --bones 15)")
     parser.add_argument("--json", action="store_true", help="print the problems as JSON")
     parser.add_argument("--bones", action="store_true",

@@ -49,7 +49,8 @@ class MuscleElement:
     pennation: nominal pennation angle (rad).
     pcsa: physiological cross-sectional area (m^2).
     mass: element mass (kg): the part's Table 1 mass shared by PCSA x fibre length.
-    cylinder: name of the wrapping cylinder of its group (DESIGN §4.1), or "".
+    cylinder: name of its wrapping surface: the cylinder of its group (DESIGN §4.1) or one a path refinement
+        adds (a cylinder of ``Dataset.cylinders`` or a sphere of ``Dataset.spheres``), or "".
     """
 
     name: str
@@ -91,6 +92,17 @@ class Cylinder:
 
 
 @dataclass(frozen=True)
+class Sphere:
+    """A wrapping sphere added by a path refinement (tlem.model.path_refinements): centre (m) in ``segment``'s
+    frame, radius (m)."""
+
+    name: str
+    segment: str
+    centre: np.ndarray
+    radius: float
+
+
+@dataclass(frozen=True)
 class Joint:
     """A joint of Table A6: its centre in each adjacent segment (m) and its unit axis (or None)."""
 
@@ -126,6 +138,11 @@ class Dataset:
     # Per right-side segment (x, y, z) factors applied to its geometry by tlem.model.scaling (the
     # generic dataset has none: all ones). Used to scale the bone meshes (tlem.model.meshes).
     segment_scale: dict[str, np.ndarray] = field(default_factory=dict)
+    spheres: dict[str, Sphere] = field(default_factory=dict)  # wrapping spheres of path refinements
+
+    def surface(self, name: str) -> "Cylinder | Sphere":
+        """The wrapping cylinder or sphere called ``name``."""
+        return self.cylinders[name] if name in self.cylinders else self.spheres[name]
 
     def scale_of(self, segment: str) -> np.ndarray:
         """(3,) scale factors of a right-side segment (``femur``, ``pelvis``...); ones if unscaled."""

@@ -201,10 +201,10 @@ class TlemLigaments(ElementPaths):
         mm, pm = self.mmodel, self.pin_model
         start = np.asarray(mm.element_attachment_start)
         self._first, self._last = start[:-1], start[1:] - 1
-        cylinders = {c.name: c for c in mm.cylinders}
+        cylinders = {c.name: c for c in mm.surfaces}
         frames, centres, radii, femur_end = [], [], [], []
         for e in mm.elements:
-            cyl = cylinders[e.wrap.cylinder]
+            cyl = cylinders[e.wrap.surface]
             ends = (e.points[0].frame, e.points[-1].frame)
             if cyl.frame not in ends or ends[0] == ends[1]:
                 raise ValueError(f"capsule line {e.name}: one end must lie in the head's frame {cyl.frame}")

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from muscles import (Cylinder, DrivenFrame, MuscleData, MuscleElement, MuscleModel, PathPoint, Wrap,
+from muscles import (Cylinder, DrivenFrame, MuscleData, MuscleElement, MuscleModel, PathPoint, Sphere, Wrap,
                      compute_lengths, compute_paths, resolve_wrapping_sides)
 from muscles.hill import HillParameters
 from tlem.model.skeleton import MIRROR, SIDES, Skeleton
@@ -98,7 +98,7 @@ def build_muscle_model(model: Skeleton) -> MuscleModel:
     """The 332-element TLEM muscle model compiled against the skeleton's ``pin_model``."""
     ds = model.dataset
     pin_model = model.pin_model
-    driven, cylinders, elements = [], [], []
+    driven, surfaces, elements = [], [], []
     for side in SIDES:
         m = np.eye(3) if side == "r" else MIRROR
         coupling = model.patella[side]
@@ -108,21 +108,24 @@ def build_muscle_model(model: Skeleton) -> MuscleModel:
             axis=coupling.axis, point=coupling.centre, rotation=coupling.neutral.rotation,
             translation=coupling.neutral.translation, coordinate_samples=knee, angle_samples=coupling.angle(knee)))
         for cyl in ds.cylinders.values():
-            cylinders.append(Cylinder(name=f"{cyl.name}_{side}", frame=body_name(cyl.segment, side),
-                                      centre=m @ cyl.centre, axis=m @ cyl.axis, radius=cyl.radius))
+            surfaces.append(Cylinder(name=f"{cyl.name}_{side}", frame=body_name(cyl.segment, side),
+                                     centre=m @ cyl.centre, axis=m @ cyl.axis, radius=cyl.radius))
+        for sphere in ds.spheres.values():
+            surfaces.append(Sphere(name=f"{sphere.name}_{side}", frame=body_name(sphere.segment, side),
+                                   centre=m @ sphere.centre, radius=sphere.radius))
         for e in ds.elements:
             frames = [f"patella_{side}_driven" if p.segment == "patella" else body_name(p.segment, side) for p in e.points]
             points = [PathPoint(frame=f, position=m @ p.position) for f, p in zip(frames, e.points)]
             wrap = None
             if e.cylinder:
-                k = wrapped_segment(e, ds.cylinders[e.cylinder].segment)
-                wrap = Wrap(cylinder=f"{e.cylinder}_{side}", segment=k, side=0)
+                k = wrapped_segment(e, ds.surface(e.cylinder).segment)
+                wrap = Wrap(surface=f"{e.cylinder}_{side}", segment=k, side=0)
             elements.append(MuscleElement(
                 name=f"{e.name}_{side}", points=points, wrap=wrap,
                 parameters={"optimal_fibre_length": e.fibre_length, "tendon_slack_length": e.tendon_slack_length,
                             "pennation": e.pennation, "pcsa": e.pcsa, "mass": e.mass},
                 tags={"part": e.part, "group": group_of(e.part), "side": side}))
-    unresolved = MuscleModel(pin_model, elements, cylinders, driven)
+    unresolved = MuscleModel(pin_model, elements, surfaces, driven)
     resolved = resolve_wrapping_sides(unresolved, pin_model, model.neutral_configuration(),
                                       directions=wrap_directions(ds))
     return with_calibrated_tendons(model, resolved)
@@ -138,7 +141,7 @@ def with_calibrated_tendons(model: Skeleton, mmodel: MuscleModel) -> MuscleModel
                                "table_tendon_slack_length": float(e.parameters["tendon_slack_length"])},
                               {**e.tags, "calibration_posture": posture})
                 for e, lt, posture in zip(mmodel.elements, calibration.tendon_slack_length, calibration.posture)]
-    return MuscleModel(model.pin_model, elements, mmodel.cylinders, mmodel.driven_frames)
+    return MuscleModel(model.pin_model, elements, mmodel.surfaces, mmodel.driven_frames)
 
 
 @dataclass

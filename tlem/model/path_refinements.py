@@ -1,4 +1,4 @@
-"""Refinements of TLEM 2.0's muscle paths: via points and wrapping cylinders added where a straight or
+"""Refinements of TLEM 2.0's muscle paths: via points and wrapping cylinders or spheres added where a straight or
 via-point line cannot follow the anatomy (issue 18), read from ``tlem/data/tlem2/path_refinements/*.toml``.
 
 Each file holds ``[[refinement]]`` tables; each says what it changes, for which elements, why and from
@@ -17,6 +17,8 @@ which source::
     axis = [0.0, 0.0, 1.0]
     radius_m = 0.025
     side = [1.0, 0.0, 0.0]
+    # or [refinement.sphere] with name, segment, centre_m, radius_m: the elements wrap over the sphere
+    # (its geodesic; no side)
 
 Positions are in TLEM 2.0's right-side segment frames (metres; the pelvis relative to the mid-ASIS
 point, as in ``muscle_points.csv``); the left side is mirrored when the muscle set is built, and a
@@ -35,10 +37,10 @@ from pathlib import Path
 import numpy as np
 
 from tlem.errors import TlemError
-from tlem.model.dataset import Cylinder, Dataset, PathPoint
+from tlem.model.dataset import Cylinder, Dataset, PathPoint, Sphere
 
 REFINEMENTS_DIR = Path(__file__).resolve().parents[1] / "data" / "tlem2" / "path_refinements"
-KEYS = {"elements", "reason", "source", "via", "cylinder", "remove_cylinder", "origin_m"}
+KEYS = {"elements", "reason", "source", "via", "cylinder", "sphere", "remove_cylinder", "origin_m"}
 
 
 def _vector(value, where: str, path: Path) -> np.ndarray:
@@ -55,6 +57,7 @@ def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
     for e in ds.elements:
         parts.setdefault(e.part, []).append(e.name)
     cylinders = dict(ds.cylinders)
+    spheres = dict(ds.spheres)
     notes = list(ds.notes)
     for path in sorted(Path(directory).glob("*.toml")):
         try:
@@ -95,6 +98,21 @@ def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
                     raise TlemError(f"{where}.cylinder: {cylinder.name!r} is a Table A5 cylinder; give the new one "
                                     f"its own name", path)
                 cylinders[cylinder.name] = cylinder
+            sphere = None
+            if "sphere" in table:
+                if cylinder is not None:
+                    raise TlemError(f"{where}: give a cylinder or a sphere, not both (an element wraps one surface)", path)
+                c = table["sphere"]
+                if c.get("segment") not in ds.segments:
+                    raise TlemError(f"{where}.sphere: segment must be one of {', '.join(ds.segments)}", path)
+                radius = c.get("radius_m")
+                if not isinstance(radius, (int, float)) or not 0 < radius < 0.2:
+                    raise TlemError(f"{where}.sphere.radius_m must be in (0, 0.2) m, got {radius!r}", path)
+                sphere = Sphere(str(c["name"]), c["segment"], _vector(c.get("centre_m"), f"{where}.sphere.centre_m", path),
+                                float(radius))
+                if sphere.name in cylinders:
+                    raise TlemError(f"{where}.sphere: {sphere.name!r} is already a cylinder's name", path)
+                spheres[sphere.name] = sphere
             origin = None
             if "origin_m" in table:  # a moved origin, on the origin's own segment: one element per table
                 if len(names) != 1:
@@ -118,8 +136,10 @@ def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
                     wrap = ""
                 if cylinder is not None:
                     wrap = cylinder.name
+                if sphere is not None:
+                    wrap = sphere.name
                 elements[name] = dataclasses.replace(e, points=tuple(points), cylinder=wrap)
             notes.append(f"path refinement ({path.name}): {', '.join(table.get('elements', []))}: {table['reason']} "
                          f"[{table['source']}]")
     return dataclasses.replace(ds, elements=tuple(elements[e.name] for e in ds.elements), cylinders=cylinders,
-                               notes=tuple(notes))
+                               spheres=spheres, notes=tuple(notes))

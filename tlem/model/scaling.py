@@ -35,9 +35,9 @@ Thesis appendix, "Scaling 1-4" (DESIGN §4.3):
   (-39.5, -81.5, 85.0) mm against the specimen's own (-33.8, -80.7, 84.3) mm.
 
 * **Geometry** (:func:`scale_dataset`, "Scaling 3"): every point of a segment (muscle origins,
-  insertions and via points, landmarks, joint centres, wrapping-cylinder centres, ligament points,
+  insertions and via points, landmarks, joint centres, wrapping-cylinder and sphere centres, ligament points,
   the lumbar joint centre) is multiplied elementwise by the segment's factors in its segment frame;
-  directions (cylinder and joint axes) become S a / |S a|; cylinder radii scale with the geometric
+  directions (cylinder and joint axes) become S a / |S a|; cylinder and sphere radii scale with the geometric
   mean of the segment's factors (= its length factor for the uniformly scaled leg segments). The
   hip centre in the pelvis is the regression's. Bone meshes are scaled through
   ``Dataset.segment_scale`` (:func:`tlem.model.meshes.body_meshes`).
@@ -62,7 +62,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from tlem.errors import TlemError
-from tlem.model.dataset import Cylinder, Dataset, Joint, Ligament, PathPoint
+from tlem.model.dataset import Cylinder, Dataset, Joint, Ligament, PathPoint, Sphere
 from tlem.model.markersets import landmark_point
 
 MIRROR = np.diag([1.0, 1.0, -1.0])  # as tlem.model.skeleton.MIRROR
@@ -174,9 +174,12 @@ def scale_dataset(ds: Dataset, factors: dict[str, np.ndarray], *, hip_centre: np
         cylinders[name] = Cylinder(c.name, c.segment, f * c.centre, _direction(f, c.axis),
                                    c.radius * float(np.prod(f) ** (1.0 / 3.0)),
                                    side=None if c.side is None else _direction(f, c.side))
+    spheres = {name: Sphere(c.name, c.segment, _s(factors, c.segment) * c.centre,
+                            c.radius * float(np.prod(_s(factors, c.segment)) ** (1.0 / 3.0)))
+               for name, c in ds.spheres.items()}
     ligaments = tuple(Ligament(lig.name, tuple(pt(p) for p in lig.points)) for lig in ds.ligaments)
     geometric = dataclasses.replace(
-        ds, joints=joints, landmarks=landmarks, cylinders=cylinders, ligaments=ligaments,
+        ds, joints=joints, landmarks=landmarks, cylinders=cylinders, spheres=spheres, ligaments=ligaments,
         lumbar_joint_centre=_s(factors, "pelvis") * ds.lumbar_joint_centre,
         patellar_ligament={"patella": _s(factors, "patella") * ds.patellar_ligament["patella"],
                            "tibia": _s(factors, "tibia") * ds.patellar_ligament["tibia"]},

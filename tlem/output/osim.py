@@ -30,7 +30,7 @@ What the file holds (``docs/validation/opensim_export.md`` checks it in OpenSim 
   ``PathPoint``s on their bodies (quadriceps insertions on the patella). Each wrapped element wraps
   over a ``WrapCylinder`` on the cylinder's body, over the same path segment (``PathWrap`` range),
   constrained to the ``+x`` quadrant of a cylinder frame whose x axis points where tlem's resolved
-  wrapping side passes in the neutral posture.
+  wrapping side passes in the neutral posture; over a sphere, a ``WrapSphere`` (all quadrants).
 * **Markers**: a subject's marker placement (scaled model), else the landmark markers of a marker set.
 * **Meshes**: each body's bone meshes (scaled for a subject, left ones mirrored), written as OBJ into
   ``<stem>_Geometry/`` beside the .osim and referenced from it.
@@ -200,15 +200,17 @@ def cylinder_frames(tlem_model) -> dict[int, np.ndarray]:
     model, data = tlem_model.pin_model, tlem_model.pin_model.createData()
     q = tlem_model.neutral_configuration()
     pin.framesForwardKinematics(model, data, q)
-    cylinders = {c.name: c for c in mm.cylinders}
+    cylinders = {c.name: c for c in mm.surfaces}
 
     def world(frame: str, p: np.ndarray) -> np.ndarray:
         return data.oMf[model.getFrameId(_frame_name(frame))].act(p)
 
     out = {}
     for w, element_index in enumerate(mm.wrap_element):
+        if mm.wrap_is_sphere[w]:
+            continue  # a WrapSphere (all quadrants): OpenSim's path is the geodesic in the plane of the centre, as tlem's
         element = mm.elements[int(element_index)]
-        cyl = cylinders[element.wrap.cylinder]
+        cyl = cylinders[element.wrap.surface]
         side = float(mm.wrap_side[w])
         placement = data.oMf[model.getFrameId(cyl.frame)]
         z = np.asarray(cyl.axis, float)
@@ -235,12 +237,12 @@ def lengthening_text(settings: RunSettings | None = None) -> str:
 
 
 def forces_xml(tlem_model, settings: RunSettings | None = None) -> tuple[list[str], dict[str, list[str]]]:
-    """The muscles, and per body the WrapCylinder elements it carries (one per wrapped element); Hill parameters
+    """The muscles, and per body the WrapCylinder and WrapSphere elements it carries (one per wrapped element); Hill parameters
     of a gait run with ``settings`` (``TlemMuscles.run_parameters``)."""
     mm = tlem_model.muscles.mmodel
     hill = tlem_model.muscles.run_parameters(settings or RunSettings())
     frames = cylinder_frames(tlem_model)
-    cylinders = {c.name: c for c in mm.cylinders}
+    cylinders = {c.name: c for c in mm.surfaces}
     wraps: dict[str, list[str]] = {}
     muscles = []
     for i, element in enumerate(mm.elements):
@@ -250,12 +252,18 @@ def forces_xml(tlem_model, settings: RunSettings | None = None) -> tuple[list[st
             for k, pt in enumerate(element.points))
         wrap = ""
         if element.wrap is not None:
-            cyl = cylinders[element.wrap.cylinder]
+            cyl = cylinders[element.wrap.surface]
             name = f"{element.name}_{cyl.name}"
-            wraps.setdefault(cyl.frame, []).append(
-                f'<WrapCylinder name="{name}"><xyz_body_rotation>{_v(xyz_body_fixed(frames[i]))}</xyz_body_rotation>'
-                f'<translation>{_v(cyl.centre)}</translation><active>true</active><quadrant>+x</quadrant>'
-                f'<radius>{cyl.radius:.12g}</radius><length>{WRAP_CYLINDER_LENGTH_M:g}</length></WrapCylinder>')
+            if i in frames:
+                wraps.setdefault(cyl.frame, []).append(
+                    f'<WrapCylinder name="{name}"><xyz_body_rotation>{_v(xyz_body_fixed(frames[i]))}</xyz_body_rotation>'
+                    f'<translation>{_v(cyl.centre)}</translation><active>true</active><quadrant>+x</quadrant>'
+                    f'<radius>{cyl.radius:.12g}</radius><length>{WRAP_CYLINDER_LENGTH_M:g}</length></WrapCylinder>')
+            else:
+                wraps.setdefault(cyl.frame, []).append(
+                    f'<WrapSphere name="{name}"><xyz_body_rotation>0 0 0</xyz_body_rotation>'
+                    f'<translation>{_v(cyl.centre)}</translation><active>true</active><quadrant>all</quadrant>'
+                    f'<radius>{cyl.radius:.12g}</radius></WrapSphere>')
             k = element.wrap.segment + 1  # OpenSim's range counts path points from 1
             wrap = (f'<PathWrapSet><objects><PathWrap name="{name}_wrap"><wrap_object>{name}</wrap_object>'
                     f'<method>hybrid</method><range>{k} {k + 1}</range></PathWrap></objects></PathWrapSet>')

@@ -83,27 +83,14 @@ def _muscle_set_paths(mmodel, pin_model, q: np.ndarray, data=None, mdata=None) -
     """Polylines from a :class:`muscles.MuscleModel`: path points, tangent points and the wrap arcs."""
     # muscles (numba kernels, ~0.4 s) is imported here, not at the top: the command line imports this
     # package to build its options; a model that has a muscle set to draw has loaded it already.
-    from muscles import compute_lengths
+    from muscles import compute_lengths, wrap_arc
 
     data = pin_model.createData() if data is None else data
     mdata = mmodel.createData() if mdata is None else mdata
     compute_lengths(mmodel, mdata, pin_model, data, q)
     xa = mdata.attachment_positions
-    arcs = {}
-    for w in range(mmodel.n_wrapped):
-        if not mdata.wrapped[w]:
-            continue
-        rot = mdata.body_rotations[mmodel.wrap_body[w]]
-        centre = mdata.body_translations[mmodel.wrap_body[w]] + rot @ mmodel.wrap_centre[w]
-        basis = mmodel.wrap_basis[w] @ rot.T  # rows: cylinder axes e1, e2, e3 in world
-        t1 = basis @ (xa[mmodel.wrap_tangent_1[w]] - centre)
-        t2 = basis @ (xa[mmodel.wrap_tangent_2[w]] - centre)
-        a1 = np.arctan2(t1[1], t1[0])
-        s = np.linspace(0.0, 1.0, ARC_SAMPLES + 1)[1:-1]
-        angle = a1 + mmodel.wrap_side[w] * mdata.wrap_angles[w] * s
-        radius = mmodel.wrap_radius[w]
-        local = np.stack([radius * np.cos(angle), radius * np.sin(angle), t1[2] + (t2[2] - t1[2]) * s], axis=1)
-        arcs[int(mmodel.wrap_tangent_1[w])] = local @ basis + centre
+    arcs = {int(mmodel.wrap_tangent_1[w]): wrap_arc(mmodel, mdata, w, ARC_SAMPLES + 1)[1:-1]
+            for w in range(mmodel.n_wrapped) if mdata.wrapped[w]}
     out = []
     starts = mmodel.element_attachment_start
     for e, name in enumerate(mmodel.names):
