@@ -92,18 +92,12 @@ def _sphere_lengths(model, q):
 
 
 def test_lines_wrap_the_femoral_head_as_a_sphere_would(tlem_model):
-    """The per-line cylinder gives the sphere's geodesic exactly in the neutral posture, and within
-    1 mm of it over hip angles of walking."""
-    lig, pm = tlem_model.ligaments, tlem_model.pin_model
-    mm, data = lig.mmodel, pm.createData()
-
-    def sphere_lengths(q):
-        return _sphere_lengths(tlem_model, q)
-
-    mdata = MuscleData(mm)
-    neutral = tlem_model.neutral_configuration()
-    assert np.allclose(compute_lengths(mm, mdata, pm, data, neutral), sphere_lengths(neutral), atol=1e-12)
-    assert mdata.wrapped.sum() >= 10  # most lines would cut through the head when straight
+    """Over hip angles of walking each line's path is the head sphere's geodesic (an independent formula),
+    and most lines wrap (straight, they would cut through the head)."""
+    lig = tlem_model.ligaments
+    assert np.allclose(lig.lengths(tlem_model.neutral_configuration()), _sphere_lengths(tlem_model, tlem_model.neutral_configuration()),
+                       atol=1e-12)
+    assert lig.paths(tlem_model.neutral_configuration()).wrapped.sum() >= 10
     rng = np.random.default_rng(2)
     for _ in range(40):
         angles = {}
@@ -111,10 +105,7 @@ def test_lines_wrap_the_femoral_head_as_a_sphere_would(tlem_model):
             angles |= {f"hip_flexion_{s}": rng.uniform(-15, 30), f"hip_adduction_{s}": rng.uniform(-8, 8),
                        f"hip_rotation_{s}": rng.uniform(-10, 10)}
         q = posture(tlem_model, **angles)
-        cylinder = compute_lengths(mm, mdata, pm, data, q).copy()
-        sphere = sphere_lengths(q)
-        assert np.all(cylinder >= sphere - 1e-9)
-        assert np.abs(cylinder - sphere).max() < 1e-3
+        assert np.allclose(lig.lengths(q), _sphere_lengths(tlem_model, q), atol=1e-12)
 
 
 def test_ligament_loads_in_rnea_are_their_generalised_forces(tlem_model):
@@ -195,22 +186,15 @@ def _deep_flexion_postures(model):
 
 
 def test_paths_are_the_head_spheres_geodesics_in_every_posture(tlem_model):
-    """Each line's path is the sphere's geodesic (TlemLigaments.paths). The per-line cylinders are the sphere
-    only in their neutral plane: with them, deep flexion with abduction or rotation sent lines round the far
-    side (up to 15 cm too long, a capsule 'flexion' moment of 330 N·m at 80-90 deg) or put an end inside the
-    cylinder (a moment arm of 1.6 m and -316 N·m at 78 deg in FABER). With the sphere the capsule resists
+    """Also in deep flexion with abduction or rotation each line's path is the sphere's geodesic. Per-line
+    cylinders (the paths until 15 Dec 2026) were the sphere only in their neutral plane and sent lines round the
+    far side there (a capsule 'flexion' moment of 330 N·m at 80-90 deg); over the sphere the capsule resists
     flexion there, as it does (the ischiofemoral ligament tightens in flexion)."""
-    lig, pm = tlem_model.ligaments, tlem_model.pin_model
-    mm, data = lig.mmodel, pm.createData()
-    md_cylinder = MuscleData(mm)
-    longest_cylinder = 0.0
+    lig = tlem_model.ligaments
     for q in _deep_flexion_postures(tlem_model):
-        sphere = _sphere_lengths(tlem_model, q)
-        assert np.allclose(lig.lengths(q), sphere, atol=1e-12)
-        longest_cylinder = max(longest_cylinder, float((compute_lengths(mm, md_cylinder, pm, data, q) - sphere).max()))
+        assert np.allclose(lig.lengths(q), _sphere_lengths(tlem_model, q), atol=1e-12)
         _, tau = loads_at(tlem_model, q)
         assert tau["hip_flexion_r"] <= 0.0
-    assert longest_cylinder > 0.1  # what the cylinders alone did there
 
 
 def test_moment_arms_are_minus_dl_dq_and_the_loads_their_generalised_forces(tlem_model):

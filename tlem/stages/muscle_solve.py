@@ -68,7 +68,7 @@ def ligament_loads(ligaments: TlemLigaments, pin_model, q: np.ndarray, v: np.nda
     mm = ligaments.mmodel
     params = ligaments.parameters()
     all_coordinates = list(range(pin_model.nv))
-    # each line over the femoral head's sphere: TlemLigaments.paths, which muscle_paths calls per frame
+    # each line over its side's femoral head sphere, computed per frame as the muscles' paths are
     paths = muscle_paths(ligaments, q, v, all_coordinates)
     forces = ligament_force(paths.lengths, params)
     return LigamentLoads(ligaments.names, paths.lengths, forces, generalized_forces(paths.arms, forces), mm,
