@@ -14,6 +14,8 @@ from hypothesis import strategies as st
 from tlem.errors import TlemError
 from tlem.io import prepare, read_trial
 
+from helpers.c3d_synthetic import param_location
+
 EX = Path(__file__).resolve().parents[1] / "tlem" / "data" / "examples"
 RAW = EX / "c3dorg-sample03" / "gait-raw.c3d"
 S01 = EX / "opensim-subject01"
@@ -28,36 +30,9 @@ def _expect_error(path: Path, **kw):
     return info.value
 
 
-def _param_offset(blob: bytes, group: str, name: str) -> int:
-    """Byte offset of the data of parameter GROUP:NAME in a little-endian C3D (test helper)."""
-    start = (blob[0] - 1) * 512 + 4
-    gids, pos = {}, start
-    records = []
-    while True:
-        nchar, gid = struct.unpack("bb", blob[pos:pos + 2])
-        if nchar == 0:
-            break
-        n = abs(nchar)
-        nm = blob[pos + 2:pos + 2 + n].decode().upper()
-        off = struct.unpack("<h", blob[pos + 2 + n:pos + 4 + n])[0]
-        body = pos + 4 + n
-        if gid < 0:
-            gids[-gid] = nm
-        else:
-            records.append((gid, nm, body))
-        if off == 0:
-            break
-        pos = pos + 2 + n + off
-    for gid, nm, body in records:
-        if gids.get(gid) == group and nm == name:
-            ndim = blob[body + 1]
-            return body + 2 + ndim
-    raise KeyError(name)
-
-
 def _patch_c3d(tmp_path, name, group, param, values, fmt):
     blob = bytearray(RAW.read_bytes())
-    off = _param_offset(bytes(blob), group, param)
+    off = param_location(bytes(blob), group, param)[0]
     data = struct.pack("<" + fmt * len(values), *values)
     blob[off:off + len(data)] = data
     p = tmp_path / name
