@@ -37,11 +37,18 @@ def test_rotation_envelopes_of_the_two_sides_mirror_each_other(tlem_model):
     assert np.isfinite(right.largest_step_nm)
 
 
-def test_a_capsule_resisting_at_zero_rotation_has_its_boundary_at_zero(tlem_model):
-    # four times the stiffness at 90 deg flexion: the capsule resists internal rotation by > 5 N·m already at 0
+def test_the_boundaries_are_sought_from_the_middle_of_the_slack_region(tlem_model):
+    # four times the stiffness at 90 deg flexion: the capsule resists internal rotation by > 5 N·m already at 0,
+    # its slack region lies in external rotation (as van Arkel et al. 2015 found in deep flexion)
     stiffer = dataclasses.replace(tlem_model, ligaments=TlemLigaments(
         build_ligament_model(tlem_model, stiffness_scale=4.0), tlem_model.pin_model))
-    moment0 = capsule_moment(stiffer, "hip_rotation_r", [0.0], {"hip_flexion_r": 90.0})[0]
-    assert moment0 < -TORQUE_NM  # resisting internal rotation (negative) by more than the torque
-    envelope = rotation_envelope(stiffer, 90.0, limit_deg=40.0)
-    assert envelope.internal_deg == 0.0 and envelope.internal_stiffness is None
+    at = {"hip_flexion_r": 90.0}
+    assert capsule_moment(stiffer, "hip_rotation_r", [0.0], at)[0] < -TORQUE_NM  # resisting internal rotation
+    envelope = rotation_envelope(stiffer, 90.0, limit_deg=60.0)
+    assert envelope.mid_slack_deg < 0.0 and envelope.slack_deg > 0.0
+    assert envelope.external_deg < envelope.mid_slack_deg < envelope.internal_deg < 0.0
+    # at each boundary the capsule resists by the torque (internal: negative moment), and less inside them
+    middle, internal, external = capsule_moment(
+        stiffer, "hip_rotation_r", [envelope.mid_slack_deg, envelope.internal_deg, envelope.external_deg], at)
+    assert internal == pytest.approx(-TORQUE_NM, abs=0.1) and external == pytest.approx(TORQUE_NM, abs=0.1)
+    assert abs(middle) < 0.5

@@ -72,8 +72,8 @@ def angle_at_moment(model, coordinate: str, direction: float, torque_nm: float =
 class RotationEnvelope:
     """The capsule's rotation restraint at one hip flexion/adduction (deg; N·m/deg).
 
-    internal_deg / external_deg: rotation at which the capsule resists by the torque (None: not within the
-    sweep); slack_deg: the range of rotation over which it resists by less than ``slack_nm``; stiffness at
+    internal_deg / external_deg: rotation at which the capsule resists by the torque, sought outward from
+    mid_slack_deg (None: not within the sweep); slack_deg: the range of rotation over which it resists by less than ``slack_nm``; stiffness at
     each boundary: the slope of the resisting moment there; largest_step_nm: the largest change of the moment
     between neighbouring angles of the sweep (a jump, not a slope, would mark a discontinuity of the paths: the
     per-line cylinders the capsule used before its paths became the head sphere's,
@@ -88,6 +88,18 @@ class RotationEnvelope:
     external_stiffness: float | None
     largest_step_nm: float = 0.0
     jumps_deg: tuple = ()  # angles (deg, mid-step) where the moment changes by more than jump_nm over one step
+    slack_range_deg: tuple = (0.0, 0.0)  # (from, to) of the slack region; at the sweep's limit it may go on beyond
+    limit_deg: float = 80.0  # the sweep: -limit_deg to +limit_deg
+
+    @property
+    def mid_slack_deg(self) -> float:
+        """The middle of the slack region, where the boundaries are sought from (deg)."""
+        return 0.5 * (self.slack_range_deg[0] + self.slack_range_deg[1])
+
+    @property
+    def slack_open(self) -> bool:
+        """The slack region reaches the end of the sweep (its width and middle are then lower bounds/biased)."""
+        return max(abs(self.slack_range_deg[0]), abs(self.slack_range_deg[1])) >= self.limit_deg - 1e-9
 
 
 def rotation_envelope(model, flexion_deg: float, adduction_deg: float = 0.0, side: str = "r",
@@ -95,38 +107,38 @@ def rotation_envelope(model, flexion_deg: float, adduction_deg: float = 0.0, sid
                       step_deg: float = 0.5, jump_nm: float = 1.0) -> RotationEnvelope:
     """The rotation envelope of the capsule at one hip flexion and adduction (see :class:`RotationEnvelope`).
 
-    The boundaries are sought from 0 deg of rotation outward: where the slack region does not contain 0 (the
-    mid-slack point far in external rotation, as van Arkel et al. found in deep flexion) a boundary at 0 is
-    reported for the side already resisting there, and the other side's boundary beyond the slack region is not
-    seen."""
+    The boundaries are sought outward from the middle of the slack region (the widest run of rotation angles
+    where the capsule's moment is below ``slack_nm``; 0 deg if there is none), as van Arkel et al. 2015 measured
+    them from the neutral (mid-slack) point, which in deep flexion lies far in external rotation."""
     coord = f"hip_rotation_{side}"
     at = {f"hip_flexion_{side}": flexion_deg, f"hip_adduction_{side}": adduction_deg}
     angles = np.arange(-limit_deg, limit_deg + 1e-9, step_deg)
     moment = capsule_moment(model, coord, angles, at)
-    bounds, slopes = [], []
-    for direction in (+1, -1):
-        half = angles * direction >= 0
-        # resisting rotation toward ``direction``: the moment's opposite sign, at 0 as well
-        a, r = np.abs(angles[half]), -direction * moment[half]
-        order = np.argsort(a)
-        a, r = a[order], r[order]
-        above = np.flatnonzero(r >= torque_nm)
-        if above.size == 0 or above[0] == 0:
-            bounds.append(None if above.size == 0 else 0.0)
-            slopes.append(None)
-            continue
-        k = above[0]
-        bounds.append(direction * float(a[k - 1] + (torque_nm - r[k - 1]) / (r[k] - r[k - 1]) * (a[k] - a[k - 1])))
-        slopes.append(float((r[k] - r[k - 1]) / (a[k] - a[k - 1])))
     slack = angles[np.abs(moment) < slack_nm]
     # the slack region: the widest contiguous run of small moments
     if slack.size:
         runs = np.split(slack, np.flatnonzero(np.diff(slack) > step_deg * 1.5) + 1)
         widest = max(runs, key=lambda r: r[-1] - r[0])
-        slack_width = float(widest[-1] - widest[0])
+        slack_range = (float(widest[0]), float(widest[-1]))
     else:
-        slack_width = 0.0
+        slack_range = (0.0, 0.0)
+    slack_width, mid_slack = slack_range[1] - slack_range[0], 0.5 * (slack_range[0] + slack_range[1])
+    bounds, slopes = [], []
+    for direction in (+1, -1):
+        half = (angles - mid_slack) * direction >= 0
+        # resisting rotation toward ``direction``: the moment's opposite sign
+        a, r = np.abs(angles[half] - mid_slack), -direction * moment[half]
+        order = np.argsort(a)
+        a, r = a[order], r[order]
+        above = np.flatnonzero(r >= torque_nm)
+        if above.size == 0 or above[0] == 0:
+            bounds.append(None if above.size == 0 else mid_slack)
+            slopes.append(None)
+            continue
+        k = above[0]
+        bounds.append(mid_slack + direction * float(a[k - 1] + (torque_nm - r[k - 1]) / (r[k] - r[k - 1]) * (a[k] - a[k - 1])))
+        slopes.append(float((r[k] - r[k - 1]) / (a[k] - a[k - 1])))
     steps = np.abs(np.diff(moment))
     jumps = tuple(float(a) for a in 0.5 * (angles[1:] + angles[:-1])[steps > jump_nm])
     return RotationEnvelope(flexion_deg, adduction_deg, bounds[0], bounds[1], slack_width, slopes[0], slopes[1],
-                            float(steps.max()), jumps)
+                            float(steps.max()), jumps, slack_range, float(limit_deg))
