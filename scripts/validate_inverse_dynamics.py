@@ -29,8 +29,8 @@ from tlem.io.opensim import read_table
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
-COORDS = ["hip_flexion_r", "hip_adduction_r", "knee_angle_r", "ankle_angle_r",
-          "hip_flexion_l", "hip_adduction_l", "knee_angle_l", "ankle_angle_l"]
+COORDS = ["hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r", "ankle_angle_r",
+          "hip_flexion_l", "hip_adduction_l", "hip_rotation_l", "knee_angle_l", "ankle_angle_l"]
 # gait2392 (subject01_simbody.osim): right hip centre in the pelvis frame, m
 OPENSIM_HIP_IN_PELVIS = np.array([-0.0724376, -0.0677245, 0.0855522])
 
@@ -96,7 +96,7 @@ def main(argv=None):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 4, figsize=(14, 6), sharex=True)
+    fig, axes = plt.subplots(2, 5, figsize=(17, 6), sharex=True)
     for ax, c in zip(axes.flat, COORDS):
         r = ref.column(f"{c}_moment") * (-1.0 if c.startswith("knee") else 1.0)
         ax.plot(ref.data[:, 0], r, "k", lw=1.5, label="OpenSim ID")
@@ -138,6 +138,13 @@ def main(argv=None):
               "and its hip centre follows Harrington et al. (2007) in the scaled TLEM pelvis, not gait2392's scaled "
               "geometry; a 2–3 cm anteroposterior difference of the hip centre changes the stance hip-flexion moment by "
               "15–20 N·m at body weight. Filtering the markers at 6 or 12 Hz or not at all changes r by < 0.01.",
+              f"- Hip rotation, the moment the muscles cannot balance with the hip extended in terminal stance (issue 18, "
+              f"docs/validation/hip_rotation_moment_arms.md): tlem's follows OpenSim's (r {a['hip_rotation_r'][0]:.2f} / "
+              f"{a['hip_rotation_l'][0]:.2f}, RMS {a['hip_rotation_r'][1]:.1f} / {a['hip_rotation_l'][1]:.1f} N·m over a range of "
+              f"{a['hip_rotation_r'][2]:.0f} / {a['hip_rotation_l'][2]:.0f} N·m): the demand is the same in both models' inverse "
+              f"dynamics over the reference's {rt[0]:.2f}–{rt[-1]:.2f} s, which hold the right leg's terminal stance (its "
+              "largest internal-rotation moment, near 1.2 s) but not the left's (after 1.8 s): there the shortfall is the "
+              "muscles' capacity, not the moment asked of them.",
               f"- Pelvis residuals of tlem's chain (max over the trial): force {np.abs(ours.residual_force).max(axis=0).round(0).tolist()} N, "
               f"moment {np.abs(ours.residual_moment).max(axis=0).round(0).tolist()} N·m (world x, y, z).",
               "", "![moments](inverse_dynamics_subject01.png)", ""]
