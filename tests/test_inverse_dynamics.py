@@ -79,3 +79,28 @@ def test_moments_do_not_depend_on_where_a_pure_force_acts_along_its_line(model):
     a = inverse_dynamics(model, time, values, [GroundReaction("r", force, cop1, np.zeros((60, 3)))])
     b = inverse_dynamics(model, time, values, [GroundReaction("r", force, cop2, np.zeros((60, 3)))])
     assert np.allclose(a.tau, b.tau, atol=1e-8)
+
+
+def test_subject01_moments_follow_opensims_reference():
+    """On the bundled walk tlem's chain (its scaling, IK and inverse dynamics) meets the inverse-dynamics page's
+    criterion against OpenSim's reference moments (correlation > 0.9, RMS < 15 % of the reference's range;
+    docs/validation/inverse_dynamics.md) at the coordinates the page finds met, hip rotation among them: the
+    internal-rotation moment the muscles cannot balance in terminal stance (issue 18) is the one OpenSim asks."""
+    from pathlib import Path
+
+    from tlem.io.opensim import read_table
+    from tlem.pipeline.gait import prepare_motion
+
+    example = Path(__file__).resolve().parents[1] / "tlem" / "data" / "examples" / "opensim-subject01"
+    motion = prepare_motion(example / "subject01_walk1.trc", static=example / "subject01_static.trc", mass=72.6,
+                            height=1.80, time_range=(0.4, 1.6))
+    ref = read_table(example / "reference" / "inverse_dynamics.sto")
+    names = list(motion.model.coordinate_names)
+    time, tau = motion.time, motion.dynamics.tau
+    for side in "rl":
+        for c in (f"hip_adduction_{side}", f"hip_rotation_{side}", f"knee_angle_{side}", f"ankle_angle_{side}"):
+            inside = (ref.data[:, 0] >= time[0]) & (ref.data[:, 0] <= time[-1])
+            expected = ref.column(f"{c}_moment")[inside] * (-1.0 if c.startswith("knee") else 1.0)
+            ours = np.interp(ref.data[inside, 0], time, tau[:, names.index(c)])
+            assert np.corrcoef(ours, expected)[0, 1] > 0.9, c
+            assert np.sqrt(np.mean((ours - expected) ** 2)) < 0.15 * np.ptp(expected), c
