@@ -185,8 +185,9 @@ def main(argv=None):
         f"{'met' if base['stiffness'] is not None and abs(base['stiffness'] - k_mean) <= k_sd else 'not met: too soft'} |",
         "",
         "Rotation envelope per hip flexion (5 N·m boundaries, sought outward from the middle of the slack region as "
-        "van Arkel et al. measured from the mid-slack point; slack: the widest range of rotation with less than "
-        "0.5 N·m; stiffness: slope of the resisting moment at the boundary):",
+        "van Arkel et al. measured from the mid-slack point; slack: the range of rotation with less than 0.5 N·m "
+        "around the capsule's neutral point, where its moment turns from resisting external to resisting internal "
+        "rotation (`tlem.analyses.hip_capsule.slack_region`); stiffness: slope of the resisting moment at the boundary):",
         "",
         "| hip flexion | internal boundary | external boundary | slack region (from, to) | stiffness internal / external (N·m/°) | largest step of the sweep (N·m per 0.5°) | jumps (rotation, °) |",
         "|---|---|---|---|---|---|---|",
@@ -194,8 +195,8 @@ def main(argv=None):
     for e in base["envelopes"]:
         s_in = "–" if e.internal_stiffness is None else f"{e.internal_stiffness:.2f}"
         s_ex = "–" if e.external_stiffness is None else f"{e.external_stiffness:.2f}"
-        slack = (f"≥ {e.slack_deg:.0f}° ({e.slack_range_deg[0]:+.0f}° to the sweep's end, {e.slack_range_deg[1]:+.0f}°)"
-                 if e.slack_open else f"{e.slack_deg:.0f}° ({e.slack_range_deg[0]:+.0f}° to {e.slack_range_deg[1]:+.0f}°)")
+        lo, hi = e.slack_range_deg
+        slack = f"{'≥ ' if e.slack_open else ''}{e.slack_deg:.0f}° ({lo:+.0f}° to {hi:+.0f}°{', the end of the sweep' if e.slack_open else ''})"
         L.append(f"| {e.flexion_deg:+.0f}° | {fmt(e.internal_deg)} | {fmt(e.external_deg)} | {slack} | "
                  f"{s_in} / {s_ex} | {e.largest_step_nm:.1f} | "
                  f"{jump_span(e.jumps_deg)} |")

@@ -52,3 +52,27 @@ def test_the_boundaries_are_sought_from_the_middle_of_the_slack_region(tlem_mode
         stiffer, "hip_rotation_r", [envelope.mid_slack_deg, envelope.internal_deg, envelope.external_deg], at)
     assert internal == pytest.approx(-TORQUE_NM, abs=0.1) and external == pytest.approx(TORQUE_NM, abs=0.1)
     assert abs(middle) < 0.5
+
+def test_the_slack_region_is_around_the_restoring_crossing():
+    """Not the widest run of small moments: the one around the neutral point, where the moment (positive against
+    external rotation) passes from + to - as the hip rotates internally. A wider run around an unstable crossing
+    (- to +) is not it; without a restoring crossing, the widest run."""
+    from tlem.analyses.hip_capsule import slack_region
+
+    angles = np.arange(-80.0, 80.5, 0.5)
+    # + below -36, a narrow restoring crossing there, - up to +50, an unstable crossing and a wide flat run, then +
+    moment = np.where(angles < -36.0, 2.0 * (-36.0 - angles), np.where(angles < -34.0, -0.3, -1.0))
+    moment = np.where((angles > 40.0) & (angles < 70.0), 0.0, moment)
+    moment = np.where(angles >= 70.0, 0.2 * (angles - 70.0) + 0.6, moment)
+    lo, hi = slack_region(angles, moment, 0.5, 0.5)
+    assert lo <= -36.0 <= hi and hi < 40.0
+    assert slack_region(angles, np.abs(angles) * 0.0 + np.where(angles < 0, 0.0, 3.0), 0.5, 0.5) == (-80.0, -0.5)
+
+
+def test_envelope_boundaries_lie_outside_the_capsules_neutral_point(tlem_model):
+    for flexion in (30.0, 60.0):
+        e = rotation_envelope(tlem_model, flexion)
+        lo, hi = e.slack_range_deg
+        below, above = capsule_moment(tlem_model, "hip_rotation_r", [lo - 3.0, hi + 3.0], {"hip_flexion_r": flexion})
+        assert below > 0.0 > above, flexion  # restoring on both sides
+        assert e.external_deg is not None and e.external_deg < lo

@@ -102,26 +102,40 @@ class RotationEnvelope:
         return max(abs(self.slack_range_deg[0]), abs(self.slack_range_deg[1])) >= self.limit_deg - 1e-9
 
 
+def slack_region(angles: np.ndarray, moment: np.ndarray, slack_nm: float, step_deg: float) -> tuple[float, float]:
+    """(from, to) deg: the run of rotation angles with |moment| < ``slack_nm`` around the capsule's neutral point, the
+    restoring zero crossing (the moment, positive against external rotation, passes from + to - as the hip rotates
+    internally) nearest 0 deg; a crossing outside every such run gives an empty region there. Without a restoring
+    crossing in the sweep (a capsule that resists one way only), the widest run of small moments."""
+    small = np.abs(moment) < slack_nm
+    runs = [r for r in np.split(np.flatnonzero(small), np.flatnonzero(np.diff(np.flatnonzero(small)) > 1) + 1) if r.size]
+    crossings = np.flatnonzero((moment[:-1] > 0.0) & (moment[1:] <= 0.0))
+    if crossings.size:
+        i = int(crossings[np.argmin(np.abs(angles[crossings]))])
+        for r in runs:
+            if r[0] <= i + 1 and i <= r[-1]:
+                return float(angles[r[0]]), float(angles[r[-1]])
+        at = float(angles[i] + moment[i] / (moment[i] - moment[i + 1]) * step_deg)
+        return at, at
+    if runs:
+        widest = max(runs, key=lambda r: r[-1] - r[0])
+        return float(angles[widest[0]]), float(angles[widest[-1]])
+    return 0.0, 0.0
+
+
 def rotation_envelope(model, flexion_deg: float, adduction_deg: float = 0.0, side: str = "r",
                       torque_nm: float = TORQUE_NM, slack_nm: float = 0.5, limit_deg: float = 80.0,
                       step_deg: float = 0.5, jump_nm: float = 1.0) -> RotationEnvelope:
     """The rotation envelope of the capsule at one hip flexion and adduction (see :class:`RotationEnvelope`).
 
-    The boundaries are sought outward from the middle of the slack region (the widest run of rotation angles
-    where the capsule's moment is below ``slack_nm``; 0 deg if there is none), as van Arkel et al. 2015 measured
-    them from the neutral (mid-slack) point, which in deep flexion lies far in external rotation."""
+    The boundaries are sought outward from the middle of the slack region (:func:`slack_region`: the run of small
+    moments around the capsule's neutral point), as van Arkel et al. 2015 measured them from the neutral (mid-slack)
+    point, which in deep flexion lies far in external rotation."""
     coord = f"hip_rotation_{side}"
     at = {f"hip_flexion_{side}": flexion_deg, f"hip_adduction_{side}": adduction_deg}
     angles = np.arange(-limit_deg, limit_deg + 1e-9, step_deg)
     moment = capsule_moment(model, coord, angles, at)
-    slack = angles[np.abs(moment) < slack_nm]
-    # the slack region: the widest contiguous run of small moments
-    if slack.size:
-        runs = np.split(slack, np.flatnonzero(np.diff(slack) > step_deg * 1.5) + 1)
-        widest = max(runs, key=lambda r: r[-1] - r[0])
-        slack_range = (float(widest[0]), float(widest[-1]))
-    else:
-        slack_range = (0.0, 0.0)
+    slack_range = slack_region(angles, moment, slack_nm, step_deg)
     slack_width, mid_slack = slack_range[1] - slack_range[0], 0.5 * (slack_range[0] + slack_range[1])
     bounds, slopes = [], []
     for direction in (+1, -1):
