@@ -113,8 +113,12 @@ class MuscleModel:
 
     def __init__(self, model, elements: Sequence[MuscleElement], surfaces: Sequence[Cylinder | Sphere] = (),
                  driven_frames: Sequence[DrivenFrame] = ()):
-        self.elements = tuple(elements)
         self.surfaces = tuple(surfaces)
+        spheres = {c.name for c in self.surfaces if isinstance(c, Sphere)}
+        # a wrap over a sphere has no side to choose: stored as +1 whatever it was given (definitions.Wrap)
+        self.elements = tuple(MuscleElement(e.name, e.points, Wrap(e.wrap.surface, e.wrap.segment, 1), e.parameters, e.tags)
+                              if e.wrap is not None and e.wrap.surface in spheres and e.wrap.side != 1 else e
+                              for e in elements)
         self.driven_frames = tuple(driven_frames)
         self.nq = int(model.nq)
         self.nv = int(model.nv)
@@ -229,7 +233,7 @@ class MuscleModel:
                     wrap_centre.append(centre_b)
                     wrap_basis.append(basis_b)
                     wrap_radius.append(c.radius)
-                    wrap_side.append(1 if sphere else e.wrap.side)
+                    wrap_side.append(e.wrap.side)
                     wrap_sphere.append(sphere)
                     wrap_element.append(ie)
                     wrap_cyl.append(c.name)
@@ -588,17 +592,17 @@ class MuscleData:
         T2 in). At the point before a wrapped segment ``direction_out`` points to T1.
     unit_forces : ndarray (n_attachments, 3)
         direction_out - direction_in: the force the element exerts on the attachment's body per
-        newton of tension, world axes. At tangent points it is the pressure on the cylinder.
+        newton of tension, world axes. At tangent points it is the pressure on the wrapping surface.
     unit_wrenches : ndarray (n_attachments, 6)
         (force, moment about the body origin) per newton of tension, world axes
         (LOCAL_WORLD_ALIGNED at the body origin). R = sum over attachments of unit_wrench^T J_body.
     tangent_points : ndarray (n_wrapped, 2, 3)
         World T1, T2 (midpoint of the straight segment when not wrapped), m.
     wrapped, inside : ndarray of bool (n_wrapped,)
-        Whether the path touches its cylinder; whether an end point lies inside the cylinder
+        Whether the path touches its wrapping surface; whether an end point lies inside it
         (degenerate: see muscles.wrapping).
     wrap_angles : ndarray (n_wrapped,)
-        Helix angle about the cylinder axis, rad.
+        Angle of the arc on the surface: about the cylinder axis (the helix's), or at the sphere's centre, rad.
     body_rotations, body_translations, body_jacobians : ndarray
         (n_bodies, 3, 3), (n_bodies, 3), (n_bodies, 6, nv): world placement and LOCAL_WORLD_ALIGNED
         Jacobian (at the body origin) of every body.

@@ -33,8 +33,10 @@ velocity in the base's LOCAL frame, i.e. ``r_ij = -d L_i(integrate(q, eps e_j)) 
 that of the DESIGN: r = -dL/dq, positive when shortening the element increases q_j; tau = R^T F.
 
 Non-differentiable points: a zero-length straight segment (coincident consecutive points) has no
-direction; its direction is taken as zero (a subgradient). Points inside a cylinder: see
-:mod:`muscles.wrapping`; such elements are flagged in ``MuscleData.inside``.
+direction; its direction is taken as zero (a subgradient). Points inside a cylinder or sphere: see
+:mod:`muscles.wrapping`; such elements are flagged in ``MuscleData.inside``. A sphere wrap whose two points lie
+exactly on opposite sides of the centre: the length has a kink there (the path flips to the other side of the
+sphere) and the moment arm jumps (:func:`muscles.wrapping.sphere_basis`).
 """
 
 from __future__ import annotations
@@ -205,7 +207,8 @@ def _points(mm, md):
 
 
 def _wraps(mm, md):
-    """Cylinder wrapping of the wrapped segments (tangent points into the attachment rows).
+    """Wrapping of the wrapped segments over their cylinders (and spheres: :func:`_sphere_wraps`), tangent points
+    into the attachment rows.
 
     Per cylinder its world placement (n_cylinders << n_wrapped); P and Q into cylinder coordinates,
     and T1, T2, u1, u2 back to the world, each by one matrix product on homogeneous columns.
@@ -385,8 +388,9 @@ def infer_wrapping_sides(mmodel: MuscleModel, model, q_ref, directions=None, dat
         anatomical side.
     directions : mapping of str to array_like (3,), optional
         Per element name (or per cylinder name) a direction *in the cylinder's frame* on whose side
-        of the cylinder the path must pass (sphere wraps have no side: +1) (e.g. anterior). Elements without one get the side on which
-        the straight segment passes the axis at q_ref (see :func:`muscles.wrapping.choose_wrapping_side`).
+        of the cylinder the path must pass (e.g. anterior). Elements without one get the side on which
+        the straight segment passes the axis at q_ref (see :func:`muscles.wrapping.choose_wrapping_side`);
+        sphere wraps have no side (+1).
     data : pinocchio.Data, optional
 
     Returns

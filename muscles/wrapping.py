@@ -5,7 +5,10 @@ path points (:func:`sphere_basis`): the sphere's geodesic lies in that plane, an
 great circle is the cylinder's cross-section, so the cylinder formulas below with both points at axial
 coordinate 0 give the sphere's path exactly (side +1: the shorter way round, the angle at the centre
 between P and Q being below pi). The envelope property holds as for the cylinder (the tangent points
-minimise the length over the sphere), so the path layer's moment arms are exact for spheres too.
+minimise the length over the sphere), so the path layer's moment arms are exact for spheres too. Where P and Q
+lie exactly on opposite sides of the centre every plane through them holds a geodesic of the same length: the
+angle at the centre peaks at pi there, the length has a kink, the path flips to the other side and the moment
+arm jumps (near it, the plane of the path turns fast).
 
 Geometry, in the coordinates of one cylinder (origin on the axis at the cylinder's centre, unit
 vectors ``e1, e2`` spanning the cross-section, ``e3`` = the axis; all lengths in m):

@@ -140,7 +140,7 @@ def compare(tlem_model, osim_model, state, postures: int, seed: int):
         paths = compute_paths(mm, mdata, pm, pd, q)
         lengths, arms = paths.lengths.copy(), paths.moment_arms.copy()
         inside = np.zeros(mm.n_elements, bool)
-        inside[mm.wrap_element] = paths.inside  # a path point inside its cylinder (see muscles.wrapping)
+        inside[mm.wrap_element] = paths.inside  # a path point inside its wrapping surface (see muscles.wrapping)
         out["inside"].append(inside)
         # nearest end of the wrapped segment: distance to the cylinder's axis (or the sphere's centre) / radius
         surface = np.full(mm.n_elements, np.inf)
@@ -363,7 +363,7 @@ def page(tlem_model, result, postures, seed, source, seconds, curves, dynamics=N
         f"({np.mean(np.abs(fd[~arm_inside]) <= MOMENT_ARM_TOL_M) * 100:.3f} % within 2 mm without the inside samples, "
         f"against {outside_arm * 100:.3f} % for `computeMomentArm`).",
         "",
-        f"Outside the cylinders the largest length difference is {np.abs(outside_only).max() * 1e3:.2f} mm "
+        f"With no point inside its wrapping surface the largest length difference is {np.abs(outside_only).max() * 1e3:.2f} mm "
         f"({names[worst_outside]}{', a wrapped element' if np.isfinite(result['surface'][:, worst_outside]).all() else ''}). "
         "tlem's path is the exact "
         "geodesic (the unrolled cylinder, `muscles.wrapping`), the shortest path on the wrapping side, so any other "
@@ -376,14 +376,14 @@ def page(tlem_model, result, postures, seed, source, seconds, curves, dynamics=N
         "of their moment arms (`computeMomentArm`) within 2 mm, largest "
         f"{np.abs(arm[:, sphere_pairs]).max() * 1e3:.2f} mm.",
         "",
-        f"Samples with a point inside the cylinder: {inside.sum()} of {inside.size} lengths "
+        f"Samples with a point inside its wrapping surface: {inside.sum()} of {inside.size} lengths "
         f"({inside.mean() * 100:.2f} %). Without them {outside_length * 100:.3f} % of the lengths are within 1 mm and "
         f"{outside_arm * 100:.3f} % of the moment arms within 2 mm (beyond: {off_inside.sum()} lengths, "
         f"{off_inside_arm.sum()} moment arms); {pair_ok_outside.mean() * 100:.1f} % of the pairs are within both "
         f"tolerances at every posture where none of their points is inside.",
         "",
         "Worst elements by length (largest |difference| over the postures):", "",
-        "| element | max abs diff (mm) | postures over 1 mm | postures with a point inside its cylinder |",
+        "| element | max abs diff (mm) | postures over 1 mm | postures with a point inside its wrapping surface |",
         "|---|---|---|---|",
         *[f"| {names[i]} | {np.abs(length[:, i]).max() * 1e3:.2f} | {np.sum(np.abs(length[:, i]) > LENGTH_TOL_M)} | "
           f"{inside[:, i].sum()} |" for i in worst_length],

@@ -403,7 +403,7 @@ def main(argv=None):
         "(gemellus superior, quadratus femoris 4), and the obturator internus at the lesser sciatic notch, where "
         "in vivo it turns round the ischium. Where the two points lie on nearly opposite sides of the head (the "
         "angle at the centre near 180°: the gemellus superior at 30° abduction with about 40° internal rotation) "
-        "the geodesic swings over the head within a few degrees and `tlem check-paths` flags a moment-arm jump; "
+        "the geodesic flips over the head (its moment arm jumps) and `tlem check-paths` flags it; "
         f"on subject01's walk that angle stays below {max(sphere_angles.values()):.0f}° "
         f"({max(sphere_angles, key=sphere_angles.get)}). "
         "Not given the sphere: the piriformis (it crosses the pelvis near its origin, which the sphere does not "

@@ -9,10 +9,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from muscles import MuscleData, compute_lengths, compute_paths
+from muscles import MuscleData, compute_paths
 from muscles.ligaments import generalized_forces, ligament_force
 from muscles.reactions import muscle_loads
 from tlem.model.ligament_set import SCHLEIFENBAUM_2016, ligament_of
+
+from helpers.sphere import sphere_path_length
 
 EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
 HIPS = ("hip_flexion", "hip_adduction", "hip_rotation")
@@ -69,14 +71,6 @@ def test_capsule_tightens_in_extension_external_rotation_and_abduction_and_resis
         assert all(abs(tau[f"{c}_{other}"]) < 1e-9 for c in HIPS)
 
 
-def _sphere_geodesic(p, q, r):
-    """Shortest path from p to q (relative to the sphere's centre) around a sphere of radius r."""
-    np_, nq = np.linalg.norm(p), np.linalg.norm(q)
-    gamma = np.arccos(np.clip(p @ q / (np_ * nq), -1.0, 1.0))
-    theta = gamma - np.arccos(r / np_) - np.arccos(r / nq)
-    return np.sqrt(np_**2 - r**2) + np.sqrt(nq**2 - r**2) + r * theta if theta > 0 else np.linalg.norm(q - p)
-
-
 def _sphere_lengths(model, q):
     """Every capsule line's geodesic over the femoral head's sphere (the lines' wrapping radius) at q."""
     pm, mm = model.pin_model, model.ligaments.mmodel
@@ -87,25 +81,8 @@ def _sphere_lengths(model, q):
         s = e.name[-1]
         c = data.oMf[pm.getFrameId(f"femur_{s}")].act(centres[f"hip_{s}"][f"femur_{s}"])
         p, qq = (data.oMf[pm.getFrameId(pt.frame)].act(pt.position) - c for pt in (e.points[0], e.points[-1]))
-        out.append(_sphere_geodesic(p, qq, r))
+        out.append(sphere_path_length(p, qq, np.zeros(3), r)[0])
     return np.array(out)
-
-
-def test_lines_wrap_the_femoral_head_as_a_sphere_would(tlem_model):
-    """Over hip angles of walking each line's path is the head sphere's geodesic (an independent formula),
-    and most lines wrap (straight, they would cut through the head)."""
-    lig = tlem_model.ligaments
-    assert np.allclose(lig.lengths(tlem_model.neutral_configuration()), _sphere_lengths(tlem_model, tlem_model.neutral_configuration()),
-                       atol=1e-12)
-    assert lig.paths(tlem_model.neutral_configuration()).wrapped.sum() >= 10
-    rng = np.random.default_rng(2)
-    for _ in range(40):
-        angles = {}
-        for s in "rl":
-            angles |= {f"hip_flexion_{s}": rng.uniform(-15, 30), f"hip_adduction_{s}": rng.uniform(-8, 8),
-                       f"hip_rotation_{s}": rng.uniform(-10, 10)}
-        q = posture(tlem_model, **angles)
-        assert np.allclose(lig.lengths(q), _sphere_lengths(tlem_model, q), atol=1e-12)
 
 
 def test_ligament_loads_in_rnea_are_their_generalised_forces(tlem_model):
@@ -186,11 +163,19 @@ def _deep_flexion_postures(model):
 
 
 def test_paths_are_the_head_spheres_geodesics_in_every_posture(tlem_model):
-    """Also in deep flexion with abduction or rotation each line's path is the sphere's geodesic. Per-line
-    cylinders (the paths until 15 Dec 2026) were the sphere only in their neutral plane and sent lines round the
-    far side there (a capsule 'flexion' moment of 330 N·m at 80-90 deg); over the sphere the capsule resists
-    flexion there, as it does (the ischiofemoral ligament tightens in flexion)."""
+    """Over hip angles of walking and in deep flexion with abduction or rotation each line's path is the head
+    sphere's geodesic (an independent formula); most lines wrap (straight, they would cut through the head).
+    Per-line cylinders (the paths until 15 Dec 2026) were the sphere only in their neutral plane and sent lines
+    round the far side in deep flexion (a capsule 'flexion' moment of 330 N·m at 80-90 deg); over the sphere the
+    capsule resists flexion there, as it does (the ischiofemoral ligament tightens in flexion)."""
     lig = tlem_model.ligaments
+    assert lig.paths(tlem_model.neutral_configuration()).wrapped.sum() >= 10
+    rng = np.random.default_rng(2)
+    walking = [posture(tlem_model, **{f"{c}_{s}": rng.uniform(*span) for s in "rl"
+                                       for c, span in (("hip_flexion", (-15, 30)), ("hip_adduction", (-8, 8)),
+                                                       ("hip_rotation", (-10, 10)))}) for _ in range(40)]
+    for q in [tlem_model.neutral_configuration()] + walking:
+        assert np.allclose(lig.lengths(q), _sphere_lengths(tlem_model, q), atol=1e-12)
     for q in _deep_flexion_postures(tlem_model):
         assert np.allclose(lig.lengths(q), _sphere_lengths(tlem_model, q), atol=1e-12)
         _, tau = loads_at(tlem_model, q)

@@ -22,6 +22,8 @@ from muscles import (
     save_muscle_model,
 )
 
+from helpers.sphere import sphere_path_length  # noqa: E402
+
 EPS = 1e-6
 TOL = 1e-6  # m
 
@@ -419,18 +421,6 @@ def test_batch_equals_single_configuration(leg):
     assert np.abs(batch.moment_arms).max() > 1e-3
 
 
-def _sphere_path_length(p, q, c, r):
-    """Shortest path from p to q around the sphere (c, r), from the angles at the centre (independent of
-    muscles.wrapping): straight when the chord clears the sphere, else tangent + great-circle arc + tangent."""
-    a, b = p - c, q - c
-    da, db = np.linalg.norm(a), np.linalg.norm(b)
-    gamma = np.arccos(np.clip(a @ b / (da * db), -1.0, 1.0))
-    arc = gamma - np.arccos(r / da) - np.arccos(r / db)
-    if arc <= 0.0:
-        return float(np.linalg.norm(q - p)), False
-    return float(np.sqrt(da**2 - r**2) + np.sqrt(db**2 - r**2) + r * arc), True
-
-
 def test_sphere_wrap_is_the_sphere_geodesic(leg):
     """Over random configurations the sphere-wrapped segment's length is the independent geodesic, wrapped
     in some configurations and straight in others; a sphere wrap's side is always +1 whatever the definition."""
@@ -438,6 +428,7 @@ def test_sphere_wrap_is_the_sphere_geodesic(leg):
     i = mmodel.index("rotator_like")
     w = list(mmodel.wrap_element).index(i)
     assert mmodel.wrap_is_sphere[w] and mmodel.wrap_side[w] == 1.0 and mmodel.wrap_is_sphere.sum() == 1
+    assert mmodel.elements[i].wrap.side == 1 and mmodel.to_dict()["elements"][i]["wrap"]["side"] == 1  # defined as 0
     sphere = next(s for s in mmodel.surfaces if s.name == "head")
     fid = model.getFrameId("femur")
     rng = np.random.default_rng(5)
@@ -448,7 +439,7 @@ def test_sphere_wrap_is_the_sphere_geodesic(leg):
         pin.updateFramePlacements(model, data)
         centre = data.oMf[fid].act(sphere.centre)
         pts = mdata.point_positions[mmodel.element_point_start[i]:mmodel.element_point_start[i + 1]]
-        expected, wrapped = _sphere_path_length(pts[1], pts[2], centre, sphere.radius)
+        expected, wrapped = sphere_path_length(pts[1], pts[2], centre, sphere.radius)
         if mdata.inside[w]:
             continue
         assert mdata.wrapped[w] == wrapped
@@ -473,6 +464,12 @@ def test_version_1_files_are_read(tmp_path, leg):
     old = MuscleModel.from_dict(json.loads(json.dumps(d)), model)
     assert old.n_elements == mmodel.n_elements - 1 and not old.wrap_is_sphere.any()
     assert [s.name for s in old.surfaces] == [s.name for s in mmodel.surfaces if isinstance(s, Cylinder)]
+    assert [e.wrap.side for e in old.elements if e.wrap] == [e.wrap.side for e in mmodel.elements
+                                                             if e.wrap and e.wrap.surface != "head"]
+    q = random_configuration(model, np.random.default_rng(3))
+    kept_rows = [mmodel.index(e.name) for e in old.elements]
+    np.testing.assert_allclose(compute_lengths(old, old.createData(), model, data, q),
+                               compute_lengths(mmodel, mdata, model, data, q)[kept_rows], atol=1e-15)
 
 
 def test_wrap_arc_runs_on_the_surface_from_t1_to_t2(leg):

@@ -58,6 +58,14 @@ def test_a_via_point_is_inserted_mirrored_and_scaled(tmp_path):
      ["origin_m", "one element", "names 6"]),
     ("[[refinement]]\nelements = ['gluteus_medius_anterior_1']\nreason = 'r'\nsource = 's'\norigin_m = [0, 0]\n",
      ["origin_m", "three numbers"]),
+    ("[[refinement]]\nelements = ['sartorius']\nreason = 'r'\nsource = 's'\nsphere = {name='s1', segment='femur', "
+     "centre_m=[0,0,0], radius_m=0.5}\n", ["sphere.radius_m"]),
+    ("[[refinement]]\nelements = ['sartorius']\nreason = 'r'\nsource = 's'\nsphere = {name='s1', segment='femur', "
+     "centre_m=[0,0,0], radius_m=0.02}\ncylinder = {name='c1', segment='femur', centre_m=[0,0,0], axis=[0,0,1], "
+     "radius_m=0.02, side=[1,0,0]}\n", ["not both"]),
+    ("[[refinement]]\nelements = ['sartorius']\nreason = 'r'\nsource = 's'\nsphere = {name='s1', segment='femur', "
+     "centre_m=[0,0,0], radius_m=0.02}\n[[refinement]]\nelements = ['gracilis']\nreason = 'r'\nsource = 's'\n"
+     "sphere = {name='s1', segment='femur', centre_m=[0,0,0.01], radius_m=0.02}\n", ["'s1'", "another wrapping surface"]),
 ])
 def test_bad_refinements_name_the_file(tmp_path, text, words):
     folder = write(tmp_path, text)
@@ -127,3 +135,33 @@ def test_the_shipped_tlem21_origins_lie_on_the_pelvis():
             assert 0.003 < distance[0] < 0.004, distance[0]  # the documented exception (3.8 mm)
         else:
             assert distance[0] < 0.003, (name, distance[0])
+
+
+def test_an_added_sphere_is_wrapped_on_both_sides_and_scales(tmp_path):
+    """A refinement's sphere: both sides' elements wrap over it (mirrored), the same sphere may be named again by
+    another refinement, and a subject's scaling scales its centre with the segment and its radius by the
+    geometric mean of the segment's factors (as a cylinder's)."""
+    from muscles import Sphere
+
+    raw = load_dataset(refined=False)
+    head = [float(x) for x in raw.joints["hip"].centre["femur"]]
+    sphere = f"sphere = {{name = 'head_test', segment = 'femur', centre_m = {head}, radius_m = 0.024}}"
+    text = "\n".join(f"[[refinement]]\nelements = ['{e}']\nreason = 'test'\nsource = 'test'\n{sphere}\n"
+                      for e in ("gemellus_superior", "gemellus_inferior"))
+    ds = refine(raw, write(tmp_path, text))
+    assert list(ds.spheres) == ["head_test"] and ds.element("gemellus_inferior_1").cylinder == "head_test"
+    model = build_model(dataset=ds)
+    mm = model.muscles.mmodel
+    surfaces = {c.name: c for c in mm.surfaces}
+    for side in "rl":
+        assert isinstance(surfaces[f"head_test_{side}"], Sphere)
+        e = mm.elements[mm.index(f"gemellus_superior_1_{side}")]
+        assert e.wrap.surface == f"head_test_{side}" and e.wrap.side == 1
+    np.testing.assert_allclose(surfaces["head_test_l"].centre, surfaces["head_test_r"].centre * [1, 1, -1])
+    lengths = model.muscles.lengths(model.neutral_configuration())
+    i, j = mm.index("gemellus_superior_1_r"), mm.index("gemellus_superior_1_l")
+    assert lengths[i] == pytest.approx(lengths[j], rel=1e-9)
+    factors = np.array([1.1, 1.2, 0.9])
+    scaled = scale_dataset(ds, {"femur": factors}).spheres["head_test"]
+    np.testing.assert_allclose(scaled.centre, factors * head)
+    assert scaled.radius == pytest.approx(0.024 * np.prod(factors) ** (1 / 3))

@@ -3,9 +3,9 @@
 Method, per configuration and per bone mesh (in the mesh's body frame, so the BVH is built once):
 
 1. Every straight piece of every element's path (consecutive attachments: path points and the tangent
-   points of a wrapped segment) is transformed into the body frame; the arc on a wrapping cylinder (T1 -> T2
-   when wrapped) as a polyline of points 10 deg apart on the helix (chords within r (1 - cos 5 deg), 0.1 mm
-   for the 27.5 mm iliopsoas cylinder, of the arc).
+   points of a wrapped segment) is transformed into the body frame; the arc on a wrapping surface (T1 -> T2
+   when wrapped) as a polyline of points 10 deg apart on it (:func:`muscles.wrap_arc`; chords within
+   r (1 - cos 5 deg), 0.1 mm for the 27.5 mm iliopsoas cylinder, of the arc).
 2. Broad phase: pieces whose bounding box misses the mesh's are skipped; the others are tested with
    ``coal.collide`` as a thin capsule (radius 0.1 mm) against a ``coal.BVHModelOBBRSS`` of the mesh.
 3. Colliding pieces: every crossing with a triangle by Moller-Trumbore (vectorised over the
@@ -189,7 +189,7 @@ ATTACHMENT = "attachment inside"
 @dataclass(frozen=True)
 class PathPieces:
     """The pieces of every element's path as attachment index pairs (``arc``: T1 -> T2 of a wrapped segment,
-    an arc on its cylinder when wrapped, a straight piece when not)."""
+    an arc on its wrapping surface when wrapped, a straight piece when not)."""
 
     start: np.ndarray
     end: np.ndarray
@@ -270,7 +270,7 @@ def clearance(model, postures: list[tuple[str, np.ndarray]], elements: np.ndarra
                 a, b = a_all[p], b_all[p]
                 if pieces.index[p] == 0:
                     inside = bool(_in_box(a, mesh) and signed(k, mesh, a, int(pieces.start[p])) < 0.0)
-                if p in arc_local:  # the arc on the wrapping cylinder, as a polyline
+                if p in arc_local:  # the arc on the wrapping surface, as a polyline
                     if box[p] or inside:
                         inside, deepest = _polyline_through(mesh, arc_local[p], inside)
                         if deepest is not None and deepest[0] > threshold_m:

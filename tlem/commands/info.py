@@ -50,6 +50,7 @@ def model_info(model) -> dict:
         "muscle_parts_per_side": len(model.dataset.parts), "via_points_per_side": sum(
             p.type == "via" for e in model.dataset.elements for p in e.points),
         "wrapping_cylinders_per_side": len(model.dataset.cylinders),
+        "wrapping_spheres_per_side": len(model.dataset.spheres),
         "settings": model.settings, "dataset": model.dataset.source,
     }
 
@@ -83,8 +84,9 @@ def run(args) -> int:
         table.add_row(str(c["index_v"]), c["name"], axis, rng)
     console.print(table)
     console.print(f"muscle elements: {info['muscle_elements']} ({info['muscle_elements_per_side']['r']} per side; "
-                  f"{info['muscle_parts_per_side']} parts, {info['via_points_per_side']} via points and "
-                  f"{info['wrapping_cylinders_per_side']} wrapping cylinders per side)")
+                  f"{info['muscle_parts_per_side']} parts, {info['via_points_per_side']} via points, "
+                  f"{info['wrapping_cylinders_per_side']} wrapping cylinders and {info['wrapping_spheres_per_side']} "
+                  f"wrapping sphere(s) per side)")
     console.print(f"inertia: {info['settings']['inertia_regression']}; ranges: {info['settings']['joint_ranges']}")
     console.print(f"anatomy: {info['dataset']}")
     return 0

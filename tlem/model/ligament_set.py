@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from muscles import MuscleData, MuscleModel, PathPoint, Sphere, Wrap, compute_lengths
 from muscles.ligaments import TRANSITION_STRAIN, LigamentParameters, ligament_element

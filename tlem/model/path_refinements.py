@@ -50,6 +50,16 @@ def _vector(value, where: str, path: Path) -> np.ndarray:
     return v
 
 
+def _check_name(surface, cylinders: dict, spheres: dict, where: str, path: Path) -> None:
+    """A refinement's new surface may take a name already used only to repeat that same surface (another
+    refinement wrapping other elements over it)."""
+    same = cylinders.get(surface.name, spheres.get(surface.name))
+    if same is not None and not (type(same) is type(surface) and all(
+            np.array_equal(getattr(same, f.name), getattr(surface, f.name)) for f in dataclasses.fields(surface))):
+        raise TlemError(f"{where}: {surface.name!r} is already the name of another wrapping surface; give this one "
+                        f"its own name", path)
+
+
 def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
     """``ds`` with every refinement of ``directory``'s TOML files applied (files in name order)."""
     elements = {e.name: e for e in ds.elements}
@@ -97,6 +107,7 @@ def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
                 if cylinder.name in ds.cylinders:
                     raise TlemError(f"{where}.cylinder: {cylinder.name!r} is a Table A5 cylinder; give the new one "
                                     f"its own name", path)
+                _check_name(cylinder, cylinders, spheres, f"{where}.cylinder", path)
                 cylinders[cylinder.name] = cylinder
             sphere = None
             if "sphere" in table:
@@ -110,8 +121,7 @@ def refine(ds: Dataset, directory: Path = REFINEMENTS_DIR) -> Dataset:
                     raise TlemError(f"{where}.sphere.radius_m must be in (0, 0.2) m, got {radius!r}", path)
                 sphere = Sphere(str(c["name"]), c["segment"], _vector(c.get("centre_m"), f"{where}.sphere.centre_m", path),
                                 float(radius))
-                if sphere.name in cylinders:
-                    raise TlemError(f"{where}.sphere: {sphere.name!r} is already a cylinder's name", path)
+                _check_name(sphere, cylinders, spheres, f"{where}.sphere", path)
                 spheres[sphere.name] = sphere
             origin = None
             if "origin_m" in table:  # a moved origin, on the origin's own segment: one element per table

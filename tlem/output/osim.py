@@ -50,6 +50,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 import pinocchio as pin
 
+from muscles import Sphere
 from muscles.hill import SIGMA_GAIT
 from tlem.io.files import write_text_atomic
 from tlem.io.opensim import model_header
@@ -194,8 +195,8 @@ def _frame_name(frame: str) -> str:
 
 
 def cylinder_frames(tlem_model) -> dict[int, np.ndarray]:
-    """Per wrapped element index, the rotation (body frame <- cylinder frame: x, y, z = axis) whose
-    +x half-space holds tlem's resolved path in the neutral posture."""
+    """Per element wrapped over a cylinder (index), the rotation (body frame <- cylinder frame: x, y, z = axis) whose
+    +x half-space holds tlem's resolved path in the neutral posture (sphere wraps have none)."""
     mm = tlem_model.muscles.mmodel
     model, data = tlem_model.pin_model, tlem_model.pin_model.createData()
     q = tlem_model.neutral_configuration()
@@ -254,7 +255,7 @@ def forces_xml(tlem_model, settings: RunSettings | None = None) -> tuple[list[st
         if element.wrap is not None:
             cyl = cylinders[element.wrap.surface]
             name = f"{element.name}_{cyl.name}"
-            if i in frames:
+            if not isinstance(cyl, Sphere):
                 wraps.setdefault(cyl.frame, []).append(
                     f'<WrapCylinder name="{name}"><xyz_body_rotation>{_v(xyz_body_fixed(frames[i]))}</xyz_body_rotation>'
                     f'<translation>{_v(cyl.centre)}</translation><active>true</active><quadrant>+x</quadrant>'

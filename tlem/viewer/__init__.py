@@ -32,8 +32,8 @@ Scene (meshcat paths, each toggled in meshcat's tree on the right of the page)::
 
 Muscle paths come from one function, :func:`muscle_paths`: with a muscle set attached to the model
 (``model.muscles``, carrying a :class:`muscles.MuscleModel`) it draws the path points and tangent
-points that :func:`muscles.compute_lengths` computes, with the wrap arc over each cylinder sampled as
-a helix; without one it draws straight lines through the dataset's origin, via and insertion points.
+points that :func:`muscles.compute_lengths` computes, with the wrap arc over each surface sampled
+(:func:`muscles.wrap_arc`: a helix on a cylinder, a great circle on a sphere); without one it draws straight lines through the dataset's origin, via and insertion points.
 
 The whole trial is one meshcat animation (play, pause, reset, scrub the time slider under
 "Animations" in the controls, or in the time bar at the bottom left of the page, which shows the trial
