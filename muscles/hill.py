@@ -67,6 +67,15 @@ length of the rigid tendon: ``L_t = tendon_cm / 100`` (m). ``alpha0`` is the pen
 PCSA becomes m² (``/ 1e4``) and mass kg (``/ 1e3``). :meth:`HillParameters.from_table_units` does
 exactly these conversions and nothing else; subject scaling (DESIGN §4.3) is the caller's job.
 
+Tendon compliance (optional)
+----------------------------
+The thesis's tendon is rigid. :func:`tendon_strain` is Thelen (2003, J Biomech Eng 125:70-77, eq. 4-5)'s tendon
+force-strain curve inverted: an exponential toe up to F_toe = 1/3 F_max at the toe strain 0.609 eps0 (k_toe = 3),
+then linear with the slope 1.712/eps0, eps0 the strain at F_max (3.3 %, Zajac 1989, Crit Rev Biomed Eng
+17:359-411, OpenSim's Thelen2003Muscle default ``FmaxTendonStrain``). A tendon carrying F is ``L_t (1 + eps(F))``
+long, so the fibre of a compliant element has the length that a rigid-tendon element of musculotendon length
+``L_mus - L_t eps(F)`` gives it (:func:`compliant_length`): every function here then applies unchanged.
+
 Tendon lengthening
 ------------------
 The thesis lengthens the patellar and Achilles tendons by 5 cm so that the knee-extension and
@@ -99,6 +108,9 @@ __all__ = [
     "passive_force",
     "active_force_max",
     "muscle_forces",
+    "TENDON_STRAIN_AT_FMAX",
+    "tendon_strain",
+    "compliant_length",
 ]
 
 #: 1 N/cm² in Pa (N/m²). Use only to convert user input at the edges.
@@ -242,6 +254,31 @@ class HillParameters:
         names = None if self.names is None else tuple(np.asarray(self.names, dtype=object)[idx])
         return HillParameters(self.pcsa[idx], self.l_ce0[idx], self.l_t[idx], self.alpha0[idx],
                               self.mass[idx], names)
+
+
+#: Tendon strain at F_max (Zajac 1989, Crit Rev Biomed Eng 17:359-411; OpenSim Thelen2003Muscle's FmaxTendonStrain).
+TENDON_STRAIN_AT_FMAX = 0.033
+_TENDON_TOE_FORCE = 1.0 / 3.0  # F_toe / F_max (Thelen 2003)
+_TENDON_TOE_SHAPE = 3.0  # k_toe (Thelen 2003)
+
+
+def tendon_strain(force_ratio, strain_at_fmax: float = TENDON_STRAIN_AT_FMAX):
+    """Tendon strain at the tendon force ``force_ratio`` = F / F_max (the inverse of Thelen 2003's curve, see the
+    module docstring); 0 for F <= 0. Continuous at the toe's end (0.609 eps0, F_max / 3), where the slope of Thelen's
+    curve changes by 1 % (1.728 / eps0 to 1.712 / eps0)."""
+    f = np.maximum(np.asarray(force_ratio, float), 0.0)
+    toe_strain = 0.609 * strain_at_fmax
+    toe = toe_strain / _TENDON_TOE_SHAPE * np.log1p(f * np.expm1(_TENDON_TOE_SHAPE) / _TENDON_TOE_FORCE)
+    linear = toe_strain + (f - _TENDON_TOE_FORCE) * strain_at_fmax / 1.712
+    return np.where(f <= _TENDON_TOE_FORCE, toe, linear)
+
+
+def compliant_length(params: HillParameters, l_mus, forces, sigma: float,
+                     strain_at_fmax: float = TENDON_STRAIN_AT_FMAX):
+    """The rigid-tendon musculotendon length ``L_mus - L_t eps(F / F_max)`` that gives the fibre the length it has when
+    the tendon carries ``forces`` (N; shape of ``l_mus``, m); sigma in Pa sets F_max."""
+    return np.asarray(l_mus, float) - params.l_t * tendon_strain(np.asarray(forces, float) / params.f_max(sigma),
+                                                               strain_at_fmax)
 
 
 def pennation(params: HillParameters, l_mus):

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 import tlem
-from muscles.hill import force_length
+from muscles.hill import N_PER_CM2, compliant_length, force_length
 from tlem.analyses import fibre_lengths as fl
 from tlem.commands.demo import demo_trial
 from tlem.output.plotting import pyplot
@@ -123,6 +123,17 @@ def main(argv=None):
     k_peak = int(np.flatnonzero(inside)[np.argmax(sol_act[inside])])
     sol_peak = float(sol_len[k_peak])
     sol_in = float(((sol_len[sol_on] >= RUBENSON_WALK[0]) & (sol_len[sol_on] <= RUBENSON_WALK[1])).mean()) if sol_on.any() else 0.0
+    # the same with compliant tendons carrying the run's forces (Thelen 2003's curve, 3.3 % at F_max; an estimate:
+    # the rigid-tendon run's forces, not a load sharing with compliant tendons, which did not settle)
+    sigma = run_settings.sigma_n_cm2 * N_PER_CM2
+    forces = results.muscle_forces[list(mu.names)].to_numpy()
+    compliant = fl.fibre_length_ratio(params, compliant_length(params, lengths, forces, sigma))
+    stretch_mm = 1000 * (lengths - compliant_length(params, lengths, forces, sigma))[:, sol]
+    sol_len_c = compliant[:, sol] @ w
+    sol_range_c = (float(sol_len_c[sol_on].min()), float(sol_len_c[sol_on].max())) if sol_on.any() else (np.nan, np.nan)
+    sol_peak_c = float(sol_len_c[k_peak])
+    sol_in_c = float(((sol_len_c[sol_on] >= RUBENSON_WALK[0]) & (sol_len_c[sol_on] <= RUBENSON_WALK[1])).mean()) \
+        if sol_on.any() else 0.0
 
     # per part -------------------------------------------------------------------------------------
     parts = fl.by_part(mu, params, ratios, SIDE)
@@ -205,7 +216,10 @@ def main(argv=None):
         "active lengths) | PCSA-weighted soleus while active (right cycle): "
         f"{sol_range[0]:.2f}–{sol_range[1]:.2f}; at peak activation {sol_peak:.2f} (Rubenson: {RUBENSON_PEAK}) | "
         f"{'met' if sol_in == 1.0 else 'not met'}: {100 * sol_in:.0f} % of the soleus's active frames within the range, "
-        f"peak-activation length {sol_peak - RUBENSON_PEAK:+.2f} L0 from Rubenson's; see the note on tendon compliance |", "",
+        f"peak-activation length {sol_peak - RUBENSON_PEAK:+.2f} L0 from Rubenson's; see the note on tendon compliance |",
+        f"| the same with compliant tendons carrying the run's forces (estimate, not a criterion; see the notes) | "
+        f"{sol_range_c[0]:.2f}–{sol_range_c[1]:.2f}; at peak activation {sol_peak_c:.2f} | {100 * sol_in_c:.0f} % of the "
+        f"active frames within the range, peak-activation length {sol_peak_c - RUBENSON_PEAK:+.2f} L0 from Rubenson's |", "",
         "Sensitivity of the median to the activation threshold: "
         + ", ".join(f"> {th:g}: {m:.2f} ({s.size} samples)" for th, (s, m) in stats.items()) + ".", "",
         f"Neutral posture, right elements: L_ce/L_ce0 10th–90th percentile {np.percentile(r_neutral, 10):.2f}–"
@@ -254,6 +268,15 @@ def main(argv=None):
         "tendon stretches), so the model's triceps surae excursion in stance is an upper bound, and a rigid-tendon "
         "model cannot reproduce Rubenson's nearly isometric soleus; the comparison is of the operating region, not the "
         "time course.",
+        "- **Compliant tendons, estimated.** With the run's muscle forces on tendons that stretch as Thelen (2003)'s "
+        "curve with 3.3 % strain at F_max (Zajac 1989; `muscles.hill.tendon_strain`, `compliant_length`), the soleus "
+        f"tendons stretch by up to {stretch_mm.max():.1f} mm and its fibres are shorter by that over cos(alpha): the row "
+        "after the criterion's in the table above. This is an estimate: the forces are the rigid-tendon run's. Solving the "
+        "load sharing again with the fibre lengths those forces give, until the forces settle (a fixed-point iteration "
+        "tried for this page on 15 Dec 2026 and not kept), did not converge on subject01: the largest force change "
+        "between solutions grew from 160 to 990 N over ten solutions, and stayed above 30 N with the update "
+        "under-relaxed to a quarter. tlem's gait "
+        "run keeps the thesis's rigid tendons.",
         "- Active: activation from the gait run's load sharing (energy criterion, IFDO bounds). Elements the solver does "
         "not recruit contribute no 'active' samples; a threshold sensitivity is given above.",
         "- Regenerate after any change of the Hill parameters; nothing here is fixed to them.", "",

@@ -153,3 +153,43 @@ def test_passive_shape_parameters_reach_muscle_forces():
     for bad in ({"pe_xm": 0.0}, {"pe_sh": -1.0}):
         with pytest.raises(ValueError):
             hill.passive_force(p, p.l_mus0, hill.SIGMA_GAIT, **bad)
+
+
+def _thelen_tendon_force(strain, eps0):
+    """Thelen 2003's tendon force-strain curve, forward (F / F_max of the strain; as OpenSim's Thelen2003Muscle
+    computes it, without its 0.001 residual stiffness): an independent implementation."""
+    toe = 0.609 * eps0
+    return np.where(strain > toe, 1.712 / eps0 * (strain - toe) + 1 / 3,
+                    np.where(strain > 0, (1 / 3) * np.expm1(3 * strain / toe) / np.expm1(3), 0.0))
+
+
+def test_tendon_strain_inverts_thelens_curve():
+    from muscles.hill import TENDON_STRAIN_AT_FMAX, tendon_strain
+
+    f = np.linspace(0.0, 1.5, 301)
+    for eps0 in (TENDON_STRAIN_AT_FMAX, 0.05):
+        strain = tendon_strain(f, eps0)
+        np.testing.assert_allclose(_thelen_tendon_force(strain, eps0), f, atol=1e-12)
+        assert np.all(np.diff(strain) > 0) and strain[0] == 0.0
+        assert tendon_strain(1.0, eps0) == pytest.approx(eps0, rel=2e-3)  # the curve's F_max is at 0.9986 eps0
+    # at the toe's end (1/3 F_max) the slope is nearly continuous: Thelen's toe ends at dF/de = 1.728 / eps0 against the
+    # linear part's 1.712 / eps0 (1 % apart, as published)
+    h = 1e-7
+    left = (tendon_strain(1 / 3, 0.033) - tendon_strain(1 / 3 - h, 0.033)) / h
+    right = (tendon_strain(1 / 3 + h, 0.033) - tendon_strain(1 / 3, 0.033)) / h
+    assert left == pytest.approx(right * 1.712 / 1.728, rel=1e-4)
+    assert tendon_strain(-5.0) == 0.0
+
+
+def test_compliant_length_is_the_rigid_length_less_the_tendon_stretch():
+    from muscles.hill import compliant_length, tendon_strain
+
+    params = HillParameters(l_ce0=np.array([0.05, 0.1]), l_t=np.array([0.25, 0.02]), alpha0=np.array([0.3, 0.0]),
+                            pcsa=np.array([5e-3, 1e-3]), mass=np.array([0.5, 0.1]))
+    forces = np.array([[900.0, 0.0], [2250.0, 45.0]])
+    sigma = 45e4
+    out = compliant_length(params, np.full((2, 2), 0.3), forces, sigma)
+    expected = 0.3 - params.l_t * tendon_strain(forces / (params.pcsa * sigma))
+    np.testing.assert_allclose(out, expected)
+    assert out[1, 0] == pytest.approx(0.3 - 0.25 * tendon_strain(1.0))  # F = F_max: 3.3 % of 0.25 m
+    assert out[0, 1] == 0.3  # no force, no stretch
