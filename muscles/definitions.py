@@ -25,6 +25,13 @@ def _vec3(value, what):
     return arr
 
 
+def _radius(value, what) -> float:
+    r = float(value)
+    if not (math.isfinite(r) and r > 0.0):
+        raise ValueError(f"{what}: radius must be > 0, got {value!r}")
+    return r
+
+
 def readonly(a):
     a = np.ascontiguousarray(a)
     a.setflags(write=False)
@@ -84,10 +91,7 @@ class Cylinder:
         if norm == 0.0:
             raise ValueError(f"cylinder {self.name!r}: axis must be non-zero")
         object.__setattr__(self, "axis", readonly(axis / norm if abs(norm - 1.0) > 1e-12 else axis))
-        r = float(self.radius)
-        if not (math.isfinite(r) and r > 0.0):
-            raise ValueError(f"cylinder {self.name!r}: radius must be > 0, got {self.radius!r}")
-        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "radius", _radius(self.radius, f"cylinder {self.name!r}"))
 
     def to_dict(self):
         return {"shape": "cylinder", "name": self.name, "frame": self.frame, "centre": self.centre.tolist(),
@@ -125,10 +129,7 @@ class Sphere:
 
     def __post_init__(self):
         object.__setattr__(self, "centre", _vec3(self.centre, f"sphere {self.name!r}: centre"))
-        r = float(self.radius)
-        if not (math.isfinite(r) and r > 0.0):
-            raise ValueError(f"sphere {self.name!r}: radius must be > 0, got {self.radius!r}")
-        object.__setattr__(self, "radius", r)
+        object.__setattr__(self, "radius", _radius(self.radius, f"sphere {self.name!r}"))
 
     def to_dict(self):
         return {"shape": "sphere", "name": self.name, "frame": self.frame, "centre": self.centre.tolist(),
