@@ -163,8 +163,8 @@ class Wrap:
     side : int
         Over a cylinder: +1, the path travels counter-clockwise about the cylinder axis (right-hand rule)
         from point k to point k+1; -1: clockwise; 0: to be chosen (:func:`muscles.path.resolve_wrapping_sides`).
-        Over a sphere it has no meaning (the plane of the path is that of the centre and the two points)
-        and is stored as +1.
+        Over a sphere it has no meaning (the plane of the path is that of the centre and the two points):
+        :class:`muscles.model.MuscleModel` stores it as +1 whatever it is given.
     """
 
     surface: str

@@ -70,9 +70,11 @@ exactly these conversions and nothing else; subject scaling (DESIGN §4.3) is th
 Tendon compliance (optional)
 ----------------------------
 The thesis's tendon is rigid. :func:`tendon_strain` is Thelen (2003, J Biomech Eng 125:70-77, eq. 4-5)'s tendon
-force-strain curve inverted: an exponential toe up to F_toe = 1/3 F_max at the toe strain 0.609 eps0 (k_toe = 3),
-then linear with the slope 1.712/eps0, eps0 the strain at F_max (3.3 %, Zajac 1989, Crit Rev Biomed Eng
-17:359-411, OpenSim's Thelen2003Muscle default ``FmaxTendonStrain``). A tendon carrying F is ``L_t (1 + eps(F))``
+force-strain curve inverted, with the constants as OpenSim's Thelen2003Muscle states them: an exponential toe
+(k_toe = 3) up to F_toe = 0.33 F_max at the toe strain e_toe = 99 e^3 eps0 / (166 e^3 - 67) (0.609 eps0), then
+linear with the slope 0.67 / (eps0 - e_toe) (1.712 / eps0), so that the curve has a continuous slope and reaches
+F_max at eps0, the strain at F_max (3.3 %, Zajac 1989, Crit Rev Biomed Eng 17:359-411, OpenSim's default
+``FmaxTendonStrain``). A tendon carrying F is ``L_t (1 + eps(F))``
 long, so the fibre of a compliant element has the length that a rigid-tendon element of musculotendon length
 ``L_mus - L_t eps(F)`` gives it (:func:`compliant_length`): every function here then applies unchanged.
 
@@ -258,18 +260,19 @@ class HillParameters:
 
 #: Tendon strain at F_max (Zajac 1989, Crit Rev Biomed Eng 17:359-411; OpenSim Thelen2003Muscle's FmaxTendonStrain).
 TENDON_STRAIN_AT_FMAX = 0.033
-_TENDON_TOE_FORCE = 1.0 / 3.0  # F_toe / F_max (Thelen 2003)
+_TENDON_TOE_FORCE = 0.33  # F_toe / F_max (Thelen 2003)
 _TENDON_TOE_SHAPE = 3.0  # k_toe (Thelen 2003)
+# e_toe / eps0: the toe's end where the slope is continuous and F(eps0) = F_max (OpenSim's Thelen2003Muscle)
+_TENDON_TOE_STRAIN = 99.0 * np.exp(3.0) / (166.0 * np.exp(3.0) - 67.0)
 
 
 def tendon_strain(force_ratio, strain_at_fmax: float = TENDON_STRAIN_AT_FMAX):
     """Tendon strain at the tendon force ``force_ratio`` = F / F_max (the inverse of Thelen 2003's curve, see the
-    module docstring); 0 for F <= 0. Continuous at the toe's end (0.609 eps0, F_max / 3), where the slope of Thelen's
-    curve changes by 1 % (1.728 / eps0 to 1.712 / eps0)."""
+    module docstring); 0 for F <= 0; eps0 at F_max."""
     f = np.maximum(np.asarray(force_ratio, float), 0.0)
-    toe_strain = 0.609 * strain_at_fmax
+    toe_strain = _TENDON_TOE_STRAIN * strain_at_fmax
     toe = toe_strain / _TENDON_TOE_SHAPE * np.log1p(f * np.expm1(_TENDON_TOE_SHAPE) / _TENDON_TOE_FORCE)
-    linear = toe_strain + (f - _TENDON_TOE_FORCE) * strain_at_fmax / 1.712
+    linear = toe_strain + (f - _TENDON_TOE_FORCE) * (strain_at_fmax - toe_strain) / (1.0 - _TENDON_TOE_FORCE)
     return np.where(f <= _TENDON_TOE_FORCE, toe, linear)
 
 

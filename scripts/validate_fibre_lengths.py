@@ -270,10 +270,11 @@ def main(argv=None):
         "time course.",
         "- **Compliant tendons, estimated.** With the run's muscle forces on tendons that stretch as Thelen (2003)'s "
         "curve with 3.3 % strain at F_max (Zajac 1989; `muscles.hill.tendon_strain`, `compliant_length`), the soleus "
-        f"tendons stretch by up to {stretch_mm.max():.1f} mm and its fibres are shorter by that over cos(alpha): the row "
+        f"tendons stretch by up to {stretch_mm.max():.1f} mm and its fibres are shorter by about that times cos(alpha): the row "
         "after the criterion's in the table above. This is an estimate: the forces are the rigid-tendon run's. Solving the "
         "load sharing again with the fibre lengths those forces give, until the forces settle (a fixed-point iteration "
-        "tried for this page on 15 Dec 2026 and not kept), did not converge on subject01: the largest force change "
+        "tried for this page on 15 Dec 2026 and not kept; a one-off measurement, not rerun by this script), did not "
+        "converge on subject01: the largest force change "
         "between solutions grew from 160 to 990 N over ten solutions, and stayed above 30 N with the update "
         "under-relaxed to a quarter. tlem's gait "
         "run keeps the thesis's rigid tendons.",

@@ -156,11 +156,14 @@ def test_passive_shape_parameters_reach_muscle_forces():
 
 
 def _thelen_tendon_force(strain, eps0):
-    """Thelen 2003's tendon force-strain curve, forward (F / F_max of the strain; as OpenSim's Thelen2003Muscle
-    computes it, without its 0.001 residual stiffness): an independent implementation."""
-    toe = 0.609 * eps0
-    return np.where(strain > toe, 1.712 / eps0 * (strain - toe) + 1 / 3,
-                    np.where(strain > 0, (1 / 3) * np.expm1(3 * strain / toe) / np.expm1(3), 0.0))
+    """Thelen 2003's tendon force-strain curve, forward (F / F_max of the strain), with OpenSim 4's Thelen2003Muscle
+    constants (F_toe 0.33, k_toe 3, e_toe = 99 e^3 eps0 / (166 e^3 - 67), k_lin = 0.67 / (eps0 - e_toe)): an
+    independent implementation of the forward direction."""
+    e3 = np.exp(3.0)
+    toe = 99.0 * e3 * eps0 / (166.0 * e3 - 67.0)
+    k_lin = 0.67 / (eps0 - toe)
+    return np.where(strain > toe, k_lin * (strain - toe) + 0.33,
+                    np.where(strain > 0, 0.33 * (np.exp(3 * strain / toe) - 1) / (e3 - 1), 0.0))
 
 
 def test_tendon_strain_inverts_thelens_curve():
@@ -171,13 +174,13 @@ def test_tendon_strain_inverts_thelens_curve():
         strain = tendon_strain(f, eps0)
         np.testing.assert_allclose(_thelen_tendon_force(strain, eps0), f, atol=1e-12)
         assert np.all(np.diff(strain) > 0) and strain[0] == 0.0
-        assert tendon_strain(1.0, eps0) == pytest.approx(eps0, rel=2e-3)  # the curve's F_max is at 0.9986 eps0
-    # at the toe's end (1/3 F_max) the slope is nearly continuous: Thelen's toe ends at dF/de = 1.728 / eps0 against the
-    # linear part's 1.712 / eps0 (1 % apart, as published)
+        assert tendon_strain(1.0, eps0) == pytest.approx(eps0, rel=1e-12)  # F_max at eps0
+        assert 1.711 < 0.67 / (eps0 - tendon_strain(0.33, eps0)) * eps0 < 1.713  # Thelen's linear slope 1.712 / eps0
+    # a continuous slope at the toe's end (0.33 F_max)
     h = 1e-7
-    left = (tendon_strain(1 / 3, 0.033) - tendon_strain(1 / 3 - h, 0.033)) / h
-    right = (tendon_strain(1 / 3 + h, 0.033) - tendon_strain(1 / 3, 0.033)) / h
-    assert left == pytest.approx(right * 1.712 / 1.728, rel=1e-4)
+    left = (tendon_strain(0.33, 0.033) - tendon_strain(0.33 - h, 0.033)) / h
+    right = (tendon_strain(0.33 + h, 0.033) - tendon_strain(0.33, 0.033)) / h
+    assert left == pytest.approx(right, rel=1e-5)
     assert tendon_strain(-5.0) == 0.0
 
 
