@@ -658,6 +658,8 @@ def _allocate_work(md, mm):
     md._w_slot_p = np.zeros((ns, nv + nd))
     md._w_rext = np.zeros((ne, nv + nd))
     md._w_wrap = _WrapWork(nw, mm._n_cyl) if nw else None
+    ns = int(mm._wrap_sphere_index.size)
+    md._w_sphere = _SphereWork(ns, mm.wrap_radius[mm._wrap_sphere_index]) if ns else None
     md._w_coef = np.zeros((nd, 1, 6))
     # compiled kernel (muscles._kernels): per cylinder [A | t] and [A^T | -A^T t]; one wrap's results
     md._k_cyl = np.zeros((mm._n_cyl, 2, 3, 4))
@@ -679,6 +681,18 @@ class _WrapWork:
         self.world = np.zeros((3 * nc, 4 * n))
         self.core = _CoreWork(n)
         self.core.tu = self.tuh[:3]
+
+
+class _SphereWork:
+    """Buffers of the sphere wraps' step of compute_paths (numpy kernel) for ns sphere-wrapped segments."""
+
+    def __init__(self, ns, radius):
+        self.core = _CoreWork(ns)
+        self.pq = np.zeros((3, 2, ns))        # P, Q in each segment's basis (third coordinate 0)
+        self.radius = np.ascontiguousarray(radius, dtype=float)
+        self.radius_sq = self.radius * self.radius
+        self.side = np.ones(ns)
+        self.side_pq = np.stack([self.side, -self.side])
 
 
 def save_muscle_model(mmodel: MuscleModel, path):

@@ -237,25 +237,32 @@ def _wraps(mm, md):
 
 
 def _sphere_wraps(mm, md):
-    """The sphere wraps of :func:`_wraps`, recomputed in their per-segment basis (wrapping.sphere_basis) and
-    written over what the cylinder pass gave them (same layout: ``ww.world`` rows 3 c + i, columns k nw + w)."""
-    ww = md._w_wrap
+    """The sphere wraps of :func:`_wraps`, recomputed in their per-segment basis (wrapping.sphere_basis: e1 along P,
+    e3 normal to the plane of the centre, P and Q, so P = (|P|, 0, 0) and Q = (Q.e1, Q.e2, 0)) and written over what
+    the cylinder pass gave them (same layout: ``ww.world`` rows 3 c + i, columns k nw + w). In that basis the third
+    coordinates of the tangent points and directions are 0: back to the world is t1 e1 + t2 e2."""
+    ww, sw = md._w_wrap, md._w_sphere
     core = ww.core
     ws, wc = mm._wrap_sphere_index, mm._wrap_sphere_cyl
     xa = md.attachment_positions
     centre = ww.minv[wc, :, 3]  # the sphere's centre in the world
     p, q = xa[mm.wrap_start[ws]] - centre, xa[mm.wrap_end[ws]] - centre
     basis = sphere_basis(p, q)
-    res = wrap_cylinder(np.einsum("sij,sj->si", basis, p), np.einsum("sij,sj->si", basis, q),
-                        mm.wrap_radius[ws], 1.0)
+    e1, e2 = basis[:, 0], basis[:, 1]
+    sw.pq[0, 0] = np.sqrt(np.einsum("si,si->s", p, p))
+    sw.pq[0, 1] = np.einsum("si,si->s", q, e1)
+    sw.pq[1, 1] = np.einsum("si,si->s", q, e2)
+    sc = sw.core
+    wrap_core(sw.pq, sw.radius, sw.radius_sq, sw.side, sw.side_pq, sc)
     world = ww.world.reshape(-1, 3, 4, mm.n_wrapped)
-    for k, (local, shift) in enumerate(((res.tangent_point_1, centre), (res.tangent_point_2, centre),
-                                         (res.direction_1, 0.0), (res.direction_2, 0.0))):
-        world[wc, :, k, ws] = np.einsum("sji,sj->si", basis, local) + shift
-    core.length[ws] = res.length
-    core.wrapped[ws] = res.wrapped
-    core.inside[ws] = res.inside
-    core.theta[ws] = res.wrap_angle
+    t = sc.tu  # (3, 4, ns): T1, T2, u1, u2
+    local = t[0].T[:, :, None] * e1[:, None, :] + t[1].T[:, :, None] * e2[:, None, :]  # (ns, 4, 3)
+    local[:, :2] += centre[:, None, :]
+    world[wc, :, :, ws] = local.transpose(0, 2, 1)
+    core.length[ws] = sc.length
+    core.wrapped[ws] = sc.wrapped
+    core.inside[ws] = sc.inside
+    core.theta[ws] = sc.theta
 
 
 def _rows(mm, md, directions):

@@ -149,16 +149,30 @@ def sphere_basis(p, q):
     """
     p = np.asarray(p, dtype=float)
     q = np.asarray(q, dtype=float)
-    dp = np.linalg.norm(p, axis=1)
-    e1 = np.where(dp[:, None] > _TINY, p / np.maximum(dp, _TINY)[:, None], [[1.0, 0.0, 0.0]])
-    n = np.cross(p, q)
-    nn = np.linalg.norm(n, axis=1)
-    collinear = nn <= 1e-12 * np.maximum(dp * np.linalg.norm(q, axis=1), _TINY)
-    helper = np.where(np.abs(e1[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
-    n = np.where(collinear[:, None], np.cross(e1, helper), n)
-    e3 = n / np.linalg.norm(n, axis=1)[:, None]
-    e2 = np.cross(e3, e1)
-    return np.stack([e1, e2, e3], axis=1)
+    out = np.empty((p.shape[0], 3, 3))
+    e1, e2, e3 = out[:, 0], out[:, 1], out[:, 2]
+    dp = np.sqrt(np.einsum("ij,ij->i", p, p))
+    np.divide(p, np.maximum(dp, _TINY)[:, None], out=e1)
+    at_centre = dp <= _TINY
+    if at_centre.any():
+        e1[at_centre] = (1.0, 0.0, 0.0)
+    _cross_into(p, q, e3)
+    nn = np.sqrt(np.einsum("ij,ij->i", e3, e3))
+    collinear = nn <= 1e-12 * np.maximum(dp * np.sqrt(np.einsum("ij,ij->i", q, q)), _TINY)
+    if collinear.any():
+        helper = np.where(np.abs(e1[collinear, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+        e3[collinear] = np.cross(e1[collinear], helper)
+        nn[collinear] = np.linalg.norm(e3[collinear], axis=1)
+    e3 /= nn[:, None]
+    _cross_into(e3, e1, e2)
+    return out
+
+
+def _cross_into(a, b, out):
+    """out[:] = a x b row-wise (n, 3), by components (np.cross is slow on short arrays)."""
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def wrap_cylinder(p, q, radius, side):

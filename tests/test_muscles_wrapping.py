@@ -207,3 +207,21 @@ def test_choose_wrapping_side():
         choose_wrapping_side(np.array([[2, 0.5, 0], [2, -0.5, 0]]), np.array([[-2, 1.5, 0], [-2, -1.5, 0]])), [1, -1])
     with pytest.raises(ValueError, match="undetermined"):
         choose_wrapping_side([2, 0, 0], [-2, 0, 0])
+
+
+def test_sphere_basis_puts_p_on_e1_and_q_in_the_upper_half_plane():
+    from muscles.wrapping import sphere_basis
+
+    rng = np.random.default_rng(4)
+    p, q = rng.normal(size=(50, 3)), rng.normal(size=(50, 3))
+    p[0], q[0] = [1.0, 0.0, 0.0], [-2.0, 0.0, 0.0]  # opposite: any plane, a fixed normal of P
+    p[1], q[1] = [0.0, 0.0, 0.0], [1.0, 1.0, 0.0]   # P at the centre
+    p[2], q[2] = [0.0, 0.3, 0.4], [0.0, 0.6, 0.8]   # same direction
+    b = sphere_basis(p, q)
+    np.testing.assert_allclose(b @ b.transpose(0, 2, 1), np.broadcast_to(np.eye(3), b.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(b), 1.0, atol=1e-12)
+    lp, lq = np.einsum("sij,sj->si", b, p), np.einsum("sij,sj->si", b, q)
+    np.testing.assert_allclose(lp[:, 1:], 0.0, atol=1e-12)
+    assert np.all(lp[:, 0] >= 0.0)
+    np.testing.assert_allclose(lq[:, 2], 0.0, atol=1e-12)
+    assert np.all(lq[:, 1] >= -1e-12)
