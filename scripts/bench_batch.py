@@ -17,7 +17,7 @@ it, and how often the model was scaled (``summary.json``: ``timing.scaling.frame
 writes into a new folder (nothing is skipped). The load average before and after is printed: on a
 shared machine the figures are only as good as the load was low.
 
-Usage: ``python scripts/bench_batch.py [--trials 8] [--window 0.5]``.
+Usage: ``python scripts/bench_batch.py [--trials 8] [--window 0.5] [--plots all|summary|none]``.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+from tlem.output.plotting import DEFAULT_PLOTS, PLOTS  # noqa: E402
 from tlem.pipeline.batch import run_batch  # noqa: E402
 
 EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
@@ -69,7 +70,7 @@ for spec in read_session(sys.argv[1]):
     t = time.perf_counter()
     results = run_gait(spec.trial, progress=False, **spec.run_arguments())
     w = time.perf_counter()
-    write_results(results, sys.argv[2] + "/" + spec.name)
+    write_results(results, sys.argv[2] + "/" + spec.name, plots=sys.argv[3])
     print(spec.name, time.perf_counter() - t, time.perf_counter() - w, flush=True)
 print("total", time.perf_counter() - t0)
 """
@@ -84,6 +85,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--trials", type=int, default=8)
     parser.add_argument("--window", type=float, default=0.5, help="s of walking per trial")
+    parser.add_argument("--plots", choices=tuple(PLOTS), default=DEFAULT_PLOTS, help="the figures each trial draws")
     args = parser.parse_args()
     load_before = os.getloadavg()
     with tempfile.TemporaryDirectory(prefix="tlem-bench-batch-") as tmp:
@@ -91,7 +93,10 @@ def main() -> None:
         path = session(tmp, args.trials, args.window)
         t0 = clock.perf_counter()
         done = subprocess.run(
-            [sys.executable, "-c", LOOP, str(path), str(tmp / "loop")], capture_output=True, text=True, check=True
+            [sys.executable, "-c", LOOP, str(path), str(tmp / "loop"), args.plots],
+            capture_output=True,
+            text=True,
+            check=True,
         )
         loop_wall = clock.perf_counter() - t0
         loop_trials = [float(line.split()[1]) for line in done.stdout.splitlines() if line.startswith("w")]
@@ -99,7 +104,7 @@ def main() -> None:
         rows = [("plain loop (1 process)", loop_wall, loop_trials, scalings(tmp / "loop"))]
         for workers in (1, 2):
             t0 = clock.perf_counter()
-            report = run_batch(path, tmp / f"dask{workers}", workers=workers, progress=False)
+            report = run_batch(path, tmp / f"dask{workers}", workers=workers, progress=False, plots=args.plots)
             wall = clock.perf_counter() - t0
             assert (report["status"] == "done").all(), report
             rows.append(
@@ -112,7 +117,7 @@ def main() -> None:
             )
     load_after = os.getloadavg()
     print(
-        f"tlem batch benchmark: {args.trials} trials of {args.window:g} s (subject01, one subject), "
+        f"tlem batch benchmark: {args.trials} trials of {args.window:g} s (subject01, one subject), --plots {args.plots}, "
         f"{os.cpu_count()} CPUs; load average (1 min) {load_before[0]:.1f} before, {load_after[0]:.1f} after"
     )
     print(

@@ -395,9 +395,9 @@ def test_batch_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, ca
     import socket
 
     from tlem.cli import main
-    from tlem.pipeline import batch
+    from tlem.pipeline import cluster
 
-    monkeypatch.setattr(batch, "CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(cluster, "CONNECT_TIMEOUT_S", 1.0)
     with socket.socket() as s:  # a loopback port nobody listens on
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import csv
+import io
 import os
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 
 def current_umask() -> int:
@@ -40,3 +44,25 @@ def write_chunks_atomic(path: Path, chunks) -> Path:
             error.filename = str(path)  # a full disk names the file being written, not the temporary
         raise
     return path
+
+
+def csv_text(table, float_format: str, header: bool = True) -> str:
+    """``table.to_csv(index=False, header=header, float_format=float_format)`` of a pandas DataFrame, the same bytes
+    (pandas writes through the csv module too, a float ``x`` as ``float_format % x`` and NaN as an empty field), with
+    the floats formatted once per distinct value of a column (exact bits: -0.0 keeps its sign) instead of once per
+    cell: pandas's per-cell formatting was most of a run's table writing (scripts/bench_stages.py)."""
+    columns = []
+    for name in table.columns:
+        values = table[name].to_numpy()
+        if values.dtype.kind == "f":
+            bits, where = np.unique(values.view(f"u{values.dtype.itemsize}"), return_inverse=True)
+            text = np.array(["" if np.isnan(x) else float_format % x for x in bits.view(values.dtype)], dtype=object)
+            columns.append(text[where.reshape(-1)])
+        else:
+            columns.append(values)
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")
+    if header:
+        writer.writerow(table.columns)
+    writer.writerows(zip(*columns, strict=True))
+    return out.getvalue()

@@ -14,9 +14,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tlem.output.cycles import COLUMNS
+from tlem.io.files import csv_text
+from tlem.output.cycles import COLUMNS, FLOAT_FORMAT
 from tlem.output.folders import atomic_folder
-from tlem.output.plotting import pyplot
+from tlem.output.plotting import TITLE_Y, fixed_layout, pyplot, top_title
 from tlem.stages.contact_forces import CONTACT_JOINTS
 
 PANELS = (  # (quantity, unit label, variables): one row of the figure each
@@ -46,6 +47,10 @@ def cohort_table(items) -> pd.DataFrame:
 def mean_sd(table: pd.DataFrame, quantity: str, variable: str, side: str):
     """(percent, mean, SD, number of cycles) of one curve over the table's cycles (SD 0 for one cycle)."""
     rows = table[(table["quantity"] == quantity) & (table["variable"] == variable) & (table["side"] == side)]
+    return _mean_sd(rows)
+
+
+def _mean_sd(rows: pd.DataFrame):
     if rows.empty:
         return None
     curves = rows.pivot_table(index=["trial", "cycle"], columns="percent", values="value")
@@ -56,18 +61,24 @@ def mean_sd(table: pd.DataFrame, quantity: str, variable: str, side: str):
 
 def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
     plt = pyplot()
+    # the panels' rows found once (a session's table has ~40,000 rows a cycle; a filter per curve took seconds)
+    drawn = table[
+        table["quantity"].isin([q for q, _, _ in PANELS])
+        & table["variable"].isin([v for _, _, variables in PANELS for v in variables])
+    ]
+    curves = dict(tuple(drawn.groupby(["quantity", "variable", "side"], sort=False)))
     fig, axes = plt.subplots(len(PANELS), 4, figsize=(13, 8.5))
     for i, (quantity, label, variables) in enumerate(PANELS):
         for j, variable in enumerate(variables):
             ax = axes[i, j]
             for side, colour, name in SIDES:
-                curve = mean_sd(table, quantity, variable, side)
+                curve = _mean_sd(curves.get((quantity, variable, side), drawn.iloc[:0]))
                 if curve is None:
                     continue
                 pct, mean, sd, n = curve
                 ax.fill_between(pct, mean - sd, mean + sd, color=colour, alpha=0.2, lw=0)
                 ax.plot(pct, mean, colour, lw=1.2, label=f"{name} (n={n})")
-            ax.set_title(variable.replace("_", " "), fontsize=9)
+            ax.set_title(variable.replace("_", " "), fontsize=9, y=TITLE_Y)
             ax.tick_params(labelsize=7)
             if j == 0:
                 ax.set_ylabel(label, fontsize=8)
@@ -75,8 +86,8 @@ def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
                 ax.set_xlabel("% gait cycle (own side)", fontsize=8)
             if ax.has_data():
                 ax.legend(fontsize=6)
-    fig.suptitle(f"{title}: mean ± SD over cycles", fontsize=10)
-    fig.tight_layout()
+    top = top_title(fig, f"{title}: mean ± SD over cycles", fontsize=10)
+    fixed_layout(fig, left=0.7, right=0.15, bottom=0.5, top=top + 0.3, wspace=0.55, hspace=0.45)
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
@@ -89,7 +100,7 @@ def write_cohort(items, folder) -> Path:
     """``folder`` (atomically): the cohort table, a plot per subject and one for the session."""
     table = cohort_table(items)
     with atomic_folder(folder) as tmp:
-        table.to_csv(tmp / "cycles.csv", index=False, float_format="%.6g")
+        (tmp / "cycles.csv").write_text(csv_text(table, FLOAT_FORMAT), encoding="utf-8", newline="\n")
         if len(table):
             for subject, rows in table.groupby("subject"):
                 plot_cohort(rows, tmp / f"subject_{_file_name(str(subject))}.png", f"subject {subject}")

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tlem.io.files import write_chunks_atomic
+from tlem.io.files import csv_text, write_chunks_atomic
 from tlem.io.trial import cycles_inside
 from tlem.output.gait_plots import group_activations, group_forces
 from tlem.pipeline.results import GaitResults
@@ -40,6 +40,7 @@ from tlem.stages.contact_forces import CONTACT_JOINTS
 PERCENT = np.linspace(0.0, 100.0, 101)
 COLUMNS = ("side", "cycle", "cycle_start_s", "cycle_end_s", "percent", "quantity", "variable", "unit", "value")
 FILE = "cycles.csv"
+FLOAT_FORMAT = "%.6g"  # the written precision of every number in cycles.csv
 
 
 def complete_cycles(results: GaitResults, side: str) -> list[dict]:
@@ -139,10 +140,10 @@ def write_cycle_table(results: GaitResults, folder: Path) -> Path:
     def chunks():
         first = True
         for frame in _cycle_frames(results):
-            yield frame.to_csv(index=False, header=first, float_format="%.6g")
+            yield csv_text(frame, FLOAT_FORMAT, header=first)
             first = False
         if first:  # no complete cycle: the header alone, as the empty table writes it
-            yield cycle_table(results).to_csv(index=False, float_format="%.6g")
+            yield csv_text(cycle_table(results), FLOAT_FORMAT)
 
     write_chunks_atomic(path, chunks())
     return path

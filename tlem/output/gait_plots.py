@@ -32,7 +32,7 @@ from tlem.analyses.in_vivo_loads import REFERENCES
 from tlem.analyses.muscle_ranking import RANKED
 from tlem.errors import TlemError
 from tlem.model.muscle_set import group_of
-from tlem.output.plotting import drawn_aside, pyplot
+from tlem.output.plotting import TITLE_Y, drawn_aside, fixed_layout, pyplot, top_title
 
 G = 9.81
 SIDE_STYLE = (("r", "C3", "right"), ("l", "C0", "left"))
@@ -115,38 +115,6 @@ def verdict_line(results) -> str:
     return f"{title}\n" if title else ""
 
 
-# an axes title's height given (the default's place: no x tick labels on top): matplotlib then need not measure the tick
-# labels of every axes to place its title, a fifth of a plot's drawing
-TITLE_Y = 1.0
-
-
-def _layout(
-    fig, *, left: float, right: float, bottom: float, top: float, wspace: float = 0.0, hspace: float = 0.0
-) -> None:
-    """Fixed margins and gaps in inches (``top``: from the figure's top edge to the axes, the suptitle's lines
-    inside it): the plots' layout set once instead of ``tight_layout``, which measures every text of the figure
-    and was two thirds of a plot's cost (scripts/bench_plots.py)."""
-    width, height = fig.get_size_inches()
-    grid = fig.axes[0].get_subplotspec().get_gridspec()
-    rows, cols = grid.get_geometry()
-    axes_w = (width - left - right - (cols - 1) * wspace) / cols
-    axes_h = (height - top - bottom - (rows - 1) * hspace) / rows
-    fig.subplots_adjust(
-        left=left / width,
-        right=1 - right / width,
-        bottom=bottom / height,
-        top=1 - top / height,
-        wspace=wspace / axes_w,
-        hspace=hspace / axes_h,
-    )
-
-
-def _suptitle(fig, text: str, fontsize: float = 9) -> float:
-    """The figure's title at its top edge; returns its height in inches (its lines at 1.25 x the font size)."""
-    fig.suptitle(text, fontsize=fontsize, y=1 - 0.06 / fig.get_size_inches()[1], va="top")
-    return 0.06 + (text.count("\n") + 1) * 1.25 * fontsize / 72
-
-
 def _mark_foot_off(ax, foot_off, style):
     if foot_off is not None:
         ax.axvline(foot_off, color=style, ls=":", lw=1)
@@ -195,12 +163,12 @@ def angles_moments(results, path: Path) -> None:
         ax.axhline(0, color="0.85", lw=0.8)
         ax.set_xlim(0, 100)
     axes[0, 0].legend(fontsize=7, title="dotted: foot off", title_fontsize=6)
-    top = _suptitle(
+    top = top_title(
         fig,
         f"{verdict_line(results)}joint angles and internal joint moments per kg body mass ({mass:.1f} kg) — "
         f"{_cycle_words(results)}",
     )
-    _layout(fig, left=0.62, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.72, hspace=0.45)
+    fixed_layout(fig, left=0.62, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.72, hspace=0.45)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -281,13 +249,13 @@ def contact_forces(results, path: Path) -> None:
             ax.set_ylim(0, ax.get_ylim()[1] * 1.45)
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=5.5, loc="upper right")
-    top = _suptitle(
+    top = top_title(
         fig,
         f"{verdict_line(results)}joint contact forces; ▼ 1, 2: first and second stance peaks; swing peak: "
         f"from muscle forces alone, the foot off the ground;\nshaded: frames the muscles cannot balance "
         f"within their bounds (a reserve needed) — {_cycle_words(results)}",
     )
-    _layout(fig, left=0.5, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.55)
+    fixed_layout(fig, left=0.5, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.55)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -360,12 +328,12 @@ def _small_multiples(results, pages) -> None:
                     ax.set_ylabel(f"{joint}\n{unit}", fontsize=7)
         if not number:
             axes[0, 0].legend(fontsize=6)
-        height = _suptitle(
+        height = top_title(
             fig,
             f"{verdict_line(results)}{title} (dotted: foot off; shaded: frames the side's muscles "
             f"cannot balance within their bounds) — {_cycle_words(results)}",
         )
-        _layout(fig, left=0.62, right=0.1, bottom=0.42, top=height + 0.28, wspace=0.45, hspace=0.3)
+        fixed_layout(fig, left=0.62, right=0.1, bottom=0.42, top=height + 0.28, wspace=0.45, hspace=0.3)
         fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -433,12 +401,12 @@ def muscle_ranking(results, path: Path) -> None:
             ax.legend(fontsize=6, loc="best", ncol=2, framealpha=0.6)
             if r == len(RANKED) - 1:
                 ax.set_xlabel(_x_words(results), fontsize=8)
-    top = _suptitle(
+    top = top_title(
         fig,
         f"{verdict_line(results)}top muscles per joint: ranked by the mean |moment| they carry over the cycle "
         f"(in brackets: share of all muscles'); dashed: net joint moment\n{_cycle_words(results)}",
     )
-    _layout(fig, left=0.75, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.85, hspace=0.5)
+    fixed_layout(fig, left=0.75, right=0.1, bottom=0.45, top=top + 0.3, wspace=0.85, hspace=0.5)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -466,7 +434,9 @@ def element_heat_map(results, path: Path) -> None:
         fontsize=10,
         y=TITLE_Y,
     )
-    _layout(fig, left=1.45, right=0.75, bottom=0.5, top=0.2 + (verdict_line(results).count("\n") + 1) * 1.25 * 10 / 72)
+    fixed_layout(
+        fig, left=1.45, right=0.75, bottom=0.5, top=0.2 + (verdict_line(results).count("\n") + 1) * 1.25 * 10 / 72
+    )
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

@@ -34,6 +34,38 @@ def pyplot():
     return plt
 
 
+# an axes title's height given (the default's place: no x tick labels on top): matplotlib then need not measure the tick
+# labels of every axes to place its title, a fifth of a plot's drawing
+TITLE_Y = 1.0
+
+
+def fixed_layout(
+    fig, *, left: float, right: float, bottom: float, top: float, wspace: float = 0.0, hspace: float = 0.0
+) -> None:
+    """Fixed margins and gaps in inches (``top``: from the figure's top edge to the axes, the suptitle's lines
+    inside it): the plots' layout set once instead of ``tight_layout``, which measures every text of the figure
+    and was two thirds of a plot's cost (scripts/bench_plots.py)."""
+    width, height = fig.get_size_inches()
+    grid = fig.axes[0].get_subplotspec().get_gridspec()
+    rows, cols = grid.get_geometry()
+    axes_w = (width - left - right - (cols - 1) * wspace) / cols
+    axes_h = (height - top - bottom - (rows - 1) * hspace) / rows
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / axes_w,
+        hspace=hspace / axes_h,
+    )
+
+
+def top_title(fig, text: str, fontsize: float = 9) -> float:
+    """The figure's title at its top edge; returns its height in inches (its lines at 1.25 x the font size)."""
+    fig.suptitle(text, fontsize=fontsize, y=1 - 0.06 / fig.get_size_inches()[1], va="top")
+    return 0.06 + (text.count("\n") + 1) * 1.25 * fontsize / 72
+
+
 def can_draw_aside() -> bool:
     """Whether :func:`drawn_aside` uses a second process: on Linux (a forked process shares the results in
     memory, nothing is pickled), with more than one CPU, in a process of one thread (a fork copies only the

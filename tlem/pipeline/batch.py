@@ -45,7 +45,6 @@ import csv
 import hashlib
 import json
 import math
-import os
 import time as clock
 import tomllib
 import uuid
@@ -62,6 +61,7 @@ from tlem.output.folders import prepare_output, release_lock
 from tlem.output.gait import write_results
 from tlem.output.plotting import DEFAULT_PLOTS, PLOTS
 from tlem.pipeline.arguments import check_run_arguments
+from tlem.pipeline.cluster import dask_client
 from tlem.pipeline.gait import prepare_motion, run_gait, scale_subject, solve_muscles
 from tlem.pipeline.results import GaitResults
 from tlem.pipeline.settings import RunSettings
@@ -350,8 +350,6 @@ def scaling_hash(spec: TrialSpec) -> str | None:
 
 
 # --- running a session on Dask -------------------------------------------------------------------------------------
-CONNECT_TIMEOUT_S = 20.0
-WORKER_TIMEOUT_S = 60.0
 SCALED_KEPT = 4  # subjects' scaled models a worker process keeps (the most recently used)
 _scaled: OrderedDict[str, ScaledModel] = OrderedDict()  # per process: scaling_hash -> the subject's scaled model
 
@@ -446,33 +444,6 @@ def _prepare_out(out, specs: list[TrialSpec], session, force: bool) -> Path:
     return prepare_output(out, force=force, inputs=inputs)
 
 
-def _client(workers: int | None, scheduler: str | None):
-    """(client, cluster or None): the scheduler's, or a new LocalCluster's (processes, one thread each)."""
-    from distributed import Client, LocalCluster  # on first use: 0.6 s, and a rerun that skips every trial needs none
-
-    if scheduler is not None:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
-        except (OSError, TimeoutError, ValueError) as error:
-            raise TlemError(
-                f"cannot reach the Dask scheduler at {scheduler} ({batch_report.one_line(error)})"
-            ) from None
-        try:  # a scheduler without workers would hold the tasks for ever
-            client.wait_for_workers(1, timeout=WORKER_TIMEOUT_S)
-        except TimeoutError:
-            client.close()
-            raise TlemError(
-                f"the Dask scheduler at {scheduler} has no worker (none joined within "
-                f"{WORKER_TIMEOUT_S:g} s): start one with `dask worker {scheduler}`"
-            ) from None
-        return client, None
-    n = workers if workers is not None else max(1, os.cpu_count() or 1)
-    if n < 1:
-        raise TlemError(f"--workers must be at least 1, got {n}")
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
-    return Client(cluster), cluster
-
-
 def run_batch(
     session,
     out,
@@ -543,12 +514,12 @@ def _run_tasks(
     plots: str = DEFAULT_PLOTS,
 ) -> list[dict]:
     """The trials' tasks on the cluster (the given client, the scheduler's, or a new LocalCluster); their rows."""
-    from distributed import as_completed  # on first use (_client)
+    from distributed import as_completed  # on first use (tlem.pipeline.cluster)
 
     own = client is None
     cluster = None
     if own:
-        client, cluster = _client(workers, scheduler)
+        client, cluster = dask_client(workers, scheduler)
     rows = []
     try:
         batch_report.make_batch_folder(out)
