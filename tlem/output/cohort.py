@@ -87,7 +87,7 @@ def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
             if ax.has_data():
                 ax.legend(fontsize=6)
     top = top_title(fig, f"{title}: mean ± SD over cycles", fontsize=10)
-    fixed_layout(fig, left=0.7, right=0.15, bottom=0.5, top=top + 0.3, wspace=0.55, hspace=0.45)
+    fixed_layout(fig, left=0.7, right=0.15, bottom=0.5, top=top + 0.3, wspace=0.55, hspace=0.55)
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
