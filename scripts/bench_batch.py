@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Benchmark of ``tlem batch``: throughput of 8 short trials with 1 and 2 Dask workers, and a plain loop.
+"""Benchmark of ``tlem batch``: throughput of short trials with 1 and 2 Dask workers, and a plain loop.
 
 The trials are 8 windows of the bundled subject01 walk (``--window`` s each, default 0.5 s: 30 frames,
 every stage), one subject. Measured in the same run:
@@ -7,9 +7,10 @@ every stage), one subject. Measured in the same run:
 - **baseline**: a plain loop in one fresh process (``python -c``): ``run_gait`` + ``write_results`` per
   trial (each trial scales the model again), the process's start-up (imports, numba's cached kernels)
   counted once;
-- **1 worker**, **2 workers**: :func:`tlem.pipeline.batch.run_batch` on a new ``LocalCluster`` (processes,
-  one thread each; the subject's model scaled once per worker and shared by its trials); the wall time
-  includes the cluster's start-up, the workers' imports and the cohort tables.
+- **1 worker**, **2 workers**: ``tlem batch SESSION --workers N`` in a fresh process (a new ``LocalCluster``: processes,
+  one thread each, forked from a server that imports a trial's modules beside the command's own imports; the
+  subject's model scaled once per worker and shared by its trials); the wall time includes the process's start-up,
+  the cluster's and the cohort tables and plots, as the loop's includes its start-up.
 
 Printed: wall time, wall time per trial (start-up included), trials/min, speed-up against the loop and
 against 1 worker (goal >= 1.7x with 2 workers on 2 cores), each trial's own time as its task measured
@@ -34,8 +35,9 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import pandas as pd  # noqa: E402
+
 from tlem.output.plotting import DEFAULT_PLOTS, PLOTS  # noqa: E402
-from tlem.pipeline.batch import run_batch  # noqa: E402
 
 EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
 FIRST, LAST = 0.60, 2.40  # s: the walk's frames with markers and forces
@@ -103,17 +105,15 @@ def main() -> None:
         loop_writing = [float(line.split()[2]) for line in done.stdout.splitlines() if line.startswith("w")]
         rows = [("plain loop (1 process)", loop_wall, loop_trials, scalings(tmp / "loop"))]
         for workers in (1, 2):
+            folder = tmp / f"dask{workers}"
+            command = ["-m", "tlem.cli", "batch", str(path), "--out", str(folder), "--workers", str(workers)]
             t0 = clock.perf_counter()
-            report = run_batch(path, tmp / f"dask{workers}", workers=workers, progress=False, plots=args.plots)
+            subprocess.run([sys.executable, *command, "--plots", args.plots], capture_output=True, check=True)
             wall = clock.perf_counter() - t0
+            report = pd.read_csv(folder / "batch_report.csv")
             assert (report["status"] == "done").all(), report
             rows.append(
-                (
-                    f"dask, {workers} worker{'s' * (workers > 1)}",
-                    wall,
-                    list(report["seconds"]),
-                    scalings(tmp / f"dask{workers}"),
-                )
+                (f"tlem batch, {workers} worker{'s' * (workers > 1)}", wall, list(report["seconds"]), scalings(folder))
             )
     load_after = os.getloadavg()
     print(

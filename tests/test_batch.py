@@ -24,6 +24,7 @@ import pytest
 from helpers.timeouts import time_limit
 
 from tlem.errors import TlemError
+from tlem.output.plotting import DEFAULT_BATCH_PLOTS
 from tlem.pipeline.batch import input_hash, read_session
 from tlem.pipeline.gait import GaitResults
 
@@ -118,10 +119,10 @@ def test_input_hash_follows_file_contents_and_settings(tmp_path):
     assert second != first
     (tmp_path / "s.toml").write_text(f'[[trial]]\ntrial = "{trial}"\ncriterion = "forces"\n')
     assert input_hash(read_session(tmp_path / "s.toml")[0]) not in (first, second)
-    # --plots: the default's hash is the hash without it (earlier results stay complete), others differ
+    # --plots: the hash follows it (a rerun asking for other figures runs the trial again); by default the batch's
     spec = read_session(tmp_path / "s.toml")[0]
-    assert input_hash(spec, "all") == input_hash(spec)
-    assert len({input_hash(spec), input_hash(spec, "summary"), input_hash(spec, "none")}) == 3
+    assert input_hash(spec) == input_hash(spec, DEFAULT_BATCH_PLOTS) == input_hash(spec, "none")
+    assert len({input_hash(spec, "all"), input_hash(spec, "summary"), input_hash(spec, "none")}) == 3
 
 
 # ---------------------------------------------------------------- the cycle table
@@ -220,6 +221,57 @@ def test_cohort_mean_and_sd_over_cycles(tmp_path):
         "session.png",
         "subject_s1.png",
     ]
+
+
+def test_cohort_table_is_the_trials_tables_behind_their_names(tmp_path):
+    """cohort/cycles.csv joins the trials' own cycles.csv text; the same bytes as their tables parsed, joined and
+    written again (the values written at FLOAT_FORMAT survive the round trip), names that need quoting quoted, and a
+    file of other columns (an older version's) aligned to this version's."""
+    from tlem.io.files import csv_text
+    from tlem.output.cohort import cohort_table, write_cohort
+    from tlem.output.cycles import FLOAT_FORMAT, write_cycle_table
+
+    items = []
+    for k, (trial, subject) in enumerate((("t0", "s1"), ('walk, "fast"', "s 2"))):
+        folder = tmp_path / f"run{k}"
+        write_cycle_table(_synthetic_results(60.0 + 20 * k), folder)
+        items.append((trial, subject, folder / "cycles.csv"))
+    older = tmp_path / "older.csv"
+    pd.read_csv(items[0][2]).drop(columns=["unit"]).to_csv(older, index=False, float_format=FLOAT_FORMAT)
+    items.append(("old", "s1", older))
+    out = write_cohort(items, tmp_path / "cohort", draw=lambda jobs: None)
+    written = (out / "cycles.csv").read_text(encoding="utf-8")
+    assert written == csv_text(cohort_table(items), FLOAT_FORMAT)
+    table = pd.read_csv(out / "cycles.csv")
+    assert set(table["trial"]) == {"t0", 'walk, "fast"', "old"}
+    assert table.loc[table["trial"] == "old", "unit"].isna().all()
+
+
+def test_cohort_plots_are_drawn_on_the_workers_and_here_where_a_task_fails(tmp_path):
+    from distributed import Client, LocalCluster
+
+    from tlem.output.cohort import cohort_curves, cohort_table
+    from tlem.output.cycles import write_cycle_table
+    from tlem.pipeline.cluster import drawn_on
+
+    write_cycle_table(_synthetic_results(), tmp_path)
+    curves = cohort_curves(cohort_table([("t", "s", tmp_path / "cycles.csv")]))
+    assert curves[("moment_per_kg", "knee_angle", "r")][3] == 1  # one cycle of that side
+
+    class LosesOneTask:  # a client whose task for lost.png fails (a lost worker)
+        def submit(self, fn, *args, pure=True):
+            def result():
+                if args[1].name == "lost.png":
+                    raise RuntimeError("worker lost")
+                return fn(*args)
+
+            return SimpleNamespace(result=result)
+
+    drawn_on(LosesOneTask())([(curves, tmp_path / "kept.png", "a"), (curves, tmp_path / "lost.png", "b")])
+    assert (tmp_path / "kept.png").stat().st_size > 10_000 and (tmp_path / "lost.png").stat().st_size > 10_000
+    with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
+        drawn_on(client)([(curves, tmp_path / "on_a_worker.png", "c")])
+    assert (tmp_path / "on_a_worker.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 # ---------------------------------------------------------------- real processes
@@ -372,7 +424,10 @@ def test_batch_command_on_a_separate_scheduler_and_worker(tmp_path):
     assert "no_such_walk.c3d: no such file" in report.set_index("trial").loc["missing", "error"]
     assert "[2/2]" in done.stdout and "1 done, 0 skipped, 1 failed" in done.stdout
     assert _complete(tmp_path / "out" / "w", input_hash(read_session(session)[0]))
-    assert (tmp_path / "out" / "cohort" / "cycles.csv").is_file()
+    # the batch's default: no per-trial figure, said in its summary; the cohort plots drawn (by the worker)
+    assert not list((tmp_path / "out" / "w").glob("*.png"))
+    assert json.loads((tmp_path / "out" / "w" / "summary.json").read_text())["plots"]["choice"] == "none"
+    assert (tmp_path / "out" / "cohort" / "cycles.csv").is_file()  # no complete cycle in 0.2 s: no cohort plot
 
 
 def test_batch_command_errors_before_any_cluster(tmp_path, capsys):
@@ -438,3 +493,20 @@ def test_a_rerun_that_skips_every_trial_starts_no_cluster(tmp_path):
     assert "1 skipped" in done.stdout
     assert pd.read_csv(out / "batch_report.csv").status.tolist() == ["skipped"]
     assert json.loads(modules.read_text()) == []
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="workers are forked from a fork server on Linux only")
+def test_local_workers_start_with_a_trials_modules_imported():
+    """A LocalCluster's workers are forked from the server that imported tlem's run (WORKER_PRELOAD) once; without it
+    each worker imports them on its first trial. Their profiler is off."""
+    from tlem.pipeline.cluster import WORKER_PRELOAD, dask_client
+
+    client, cluster = dask_client(1, None)
+    try:
+        imported = client.run(lambda: [m for m in WORKER_PRELOAD if m not in sys.modules])
+        profiling = client.run(lambda: __import__("dask").config.get("distributed.worker.profile.enabled"))
+    finally:
+        client.close()
+        cluster.close()
+    assert list(imported.values()) == [[]]
+    assert list(profiling.values()) == [False]

@@ -27,6 +27,7 @@ def _table(rows: int = 400, seed: int = 3) -> pd.DataFrame:
             "value": value,
             "single": value.astype(np.float32),
             "mixed": np.array([None if k % 5 == 0 else ("x" if k % 2 else 1.5) for k in range(rows)], dtype=object),
+            "text_or_nan": np.array([np.nan if k % 3 == 0 else "N" for k in range(rows)], dtype=object),
         }
     )
 

@@ -8,10 +8,11 @@ from pathlib import Path
 
 from tlem.commands.options import add_output_options, add_plots_option
 from tlem.errors import TlemError
+from tlem.output.plotting import DEFAULT_BATCH_PLOTS
 
 
 def run(args) -> int:
-    from tlem.pipeline.batch import run_batch
+    from tlem.pipeline.cluster import start_worker_server
 
     session = Path(args.session)
     if session.is_dir():
@@ -24,6 +25,10 @@ def run(args) -> int:
         raise TlemError(f"--workers must be at least 1, got {args.workers}")
     if args.workers is not None and args.scheduler is not None:
         raise TlemError("--workers sizes the local cluster; with --scheduler the cluster has its own workers")
+    if args.scheduler is None:  # a local cluster: its workers' imports start now, beside this process's
+        start_worker_server()
+    from tlem.pipeline.batch import run_batch
+
     report = run_batch(
         session, args.out, workers=args.workers, scheduler=args.scheduler, force=args.force, plots=args.plots
     )
@@ -49,5 +54,9 @@ def register(subparsers) -> None:
         help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786, instead of a local cluster",
     )
     add_output_options(parser)
-    add_plots_option(parser)
+    add_plots_option(
+        parser,
+        default=DEFAULT_BATCH_PLOTS,
+        about="; a batch draws no per-trial figure unless asked (its cohort plots are drawn in every case)",
+    )
     parser.set_defaults(func=run)

@@ -63,15 +63,17 @@ def add_output_options(parser) -> None:
     parser.add_argument("--force", action="store_true", help=FORCE_HELP)
 
 
-def add_plots_option(parser) -> None:
-    """``--plots all|summary|none`` for the gait runs (:data:`tlem.output.plotting.PLOTS`)."""
+def add_plots_option(parser, default: str = DEFAULT_PLOTS, about: str = "") -> None:
+    """``--plots all|summary|none`` for the gait runs (:data:`tlem.output.plotting.PLOTS`); ``about``: words on the
+    default after the choices."""
+    words = {p: f"{p} (default)" if p == default else p for p in PLOTS}
     parser.add_argument(
         "--plots",
         choices=tuple(PLOTS),
-        default=DEFAULT_PLOTS,
-        help="which figures to draw: all (default), summary (angles_moments.png and contact_forces.png, "
-        "a third of the drawing) or none; the tables, summary.json and the viewer file are "
-        "written in every case",
+        default=default,
+        help=f"which figures to draw: {words['all']}, {words['summary']} (angles_moments.png and contact_forces.png, "
+        f"a third of the drawing) or {words['none']}; the tables, summary.json and the viewer file are "
+        f"written in every case{about}",
     )
 
 

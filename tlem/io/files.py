@@ -50,7 +50,7 @@ def csv_text(table, float_format: str, header: bool = True) -> str:
     """``table.to_csv(index=False, header=header, float_format=float_format)`` of a pandas DataFrame, the same bytes
     (pandas writes through the csv module too, a float ``x`` as ``float_format % x`` and NaN as an empty field), with
     the floats formatted once per distinct value of a column (exact bits: -0.0 keeps its sign) instead of once per
-    cell: pandas's per-cell formatting was most of a run's table writing (scripts/bench_stages.py)."""
+    cell: pandas's per-cell formatting was most of a run's table writing (docs/performance.md)."""
     columns = []
     for name in table.columns:
         values = table[name].to_numpy()
@@ -58,7 +58,11 @@ def csv_text(table, float_format: str, header: bool = True) -> str:
             bits, where = np.unique(values.view(f"u{values.dtype.itemsize}"), return_inverse=True)
             text = np.array(["" if np.isnan(x) else float_format % x for x in bits.view(values.dtype)], dtype=object)
             columns.append(text[where.reshape(-1)])
-        else:
+        else:  # text, integers, objects: as the csv module writes them, a missing value (None, NaN) empty
+            missing = table[name].isna().to_numpy()
+            if missing.any():
+                values = values.astype(object)
+                values[missing] = ""
             columns.append(values)
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")

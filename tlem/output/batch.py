@@ -22,9 +22,10 @@ import pandas as pd
 
 import tlem
 from tlem.io.files import write_text_atomic
-from tlem.output.cohort import write_cohort
+from tlem.output.cohort import draw_here, write_cohort
 from tlem.output.cycles import FILE as CYCLES_FILE
 from tlem.output.folders import MARKER, is_tlem_result
+from tlem.output.plotting import DEFAULT_BATCH_PLOTS, PLOTS
 
 REPORT = "batch_report.csv"
 REPORT_COLUMNS = (
@@ -102,18 +103,22 @@ def warning_words(row: dict) -> str:
     return f"   {n} warning{'s' * (n != 1)} (batch_report.csv, the trial's summary.json)" if n else ""
 
 
-def write_report(rows: list[dict], order: list[str], out: Path) -> pd.DataFrame:
+def write_report(rows: list[dict], order: list[str], out: Path, draw=draw_here) -> pd.DataFrame:
     """``OUT/batch_report.csv`` of the trials' rows (in the session's ``order`` of trial names) and the cohort tables
-    of the trials not failed (``OUT/cohort/``); the report returned."""
+    of the trials not failed (``OUT/cohort/``; ``draw``: what draws its plots, :func:`tlem.output.cohort.write_cohort`);
+    the report returned."""
     position = {name: k for k, name in enumerate(order)}
     report = pd.DataFrame(sorted(rows, key=lambda r: position[r["trial"]]), columns=list(REPORT_COLUMNS))
     write_text_atomic(out / REPORT, report.to_csv(index=False, float_format="%.3f"))
     complete = report[report["status"] != "failed"]
-    write_cohort([(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / "cohort")
+    write_cohort(
+        [(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / "cohort", draw=draw
+    )
     return report
 
 
-def print_report(report: pd.DataFrame, out: Path, seconds: float) -> None:
+def print_report(report: pd.DataFrame, out: Path, seconds: float, plots: str = DEFAULT_BATCH_PLOTS) -> None:
+    """The report as a table, the counts, and what was written (``plots``: the trials' ``--plots``)."""
     counts = report["status"].value_counts()
     print(f"{'trial':24s} {'subject':16s} {'status':8s} {'time':>8s} {'warnings':>8s}  error")
     for r in report.itertuples():
@@ -126,4 +131,6 @@ def print_report(report: pd.DataFrame, out: Path, seconds: float) -> None:
         f"tlem batch: {len(report)} trials in {seconds:.1f} s: "
         + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "skipped", "failed"))
     )
-    print(f"wrote {out}/{REPORT} and {out}/cohort/")
+    print(f"wrote {out}/{REPORT} and {out}/cohort/ (cycles.csv, mean ± SD plots)")
+    default = ", tlem batch's default: --plots summary or all draws them" if plots == DEFAULT_BATCH_PLOTS else ""
+    print(f"each trial's figures: {PLOTS[plots]} (--plots {plots}{default})")

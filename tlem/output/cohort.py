@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from tlem.io.files import csv_text
+from tlem.io.files import csv_text, write_chunks_atomic
 from tlem.output.cycles import COLUMNS, FLOAT_FORMAT
 from tlem.output.folders import atomic_folder
 from tlem.output.plotting import TITLE_Y, fixed_layout, pyplot, top_title
@@ -41,7 +41,7 @@ def cohort_table(items) -> pd.DataFrame:
     columns = ["trial", "subject", *COLUMNS]
     if not frames:
         return pd.DataFrame(columns=columns)
-    return pd.concat(frames, ignore_index=True)[columns]
+    return pd.concat(frames, ignore_index=True).reindex(columns=columns)  # a column an older file lacks: empty
 
 
 def mean_sd(table: pd.DataFrame, quantity: str, variable: str, side: str):
@@ -59,20 +59,31 @@ def _mean_sd(rows: pd.DataFrame):
     return curves.columns.to_numpy(dtype=float), values.mean(axis=0), sd, len(values)
 
 
-def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
-    plt = pyplot()
-    # the panels' rows found once (a session's table has ~40,000 rows a cycle; a filter per curve took seconds)
+def cohort_curves(table: pd.DataFrame) -> dict:
+    """``{(quantity, variable, side): (percent, mean, SD, number of cycles)}`` of the curves :data:`PANELS` draws
+    (the panels' rows found once: a session's table has ~40,000 rows a cycle, and a filter per curve took seconds)."""
     drawn = table[
         table["quantity"].isin([q for q, _, _ in PANELS])
         & table["variable"].isin([v for _, _, variables in PANELS for v in variables])
     ]
-    curves = dict(tuple(drawn.groupby(["quantity", "variable", "side"], sort=False)))
+    return {key: _mean_sd(rows) for key, rows in drawn.groupby(["quantity", "variable", "side"], sort=False)}
+
+
+def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
+    """``path``: mean ± SD over the table's cycles of the :data:`PANELS` curves, per side."""
+    plot_curves(cohort_curves(table), path, title)
+
+
+def plot_curves(curves: dict, path: Path, title: str) -> None:
+    """``path``: the figure of :func:`plot_cohort` from its :func:`cohort_curves` (small: a process that draws it
+    needs no table)."""
+    plt = pyplot()
     fig, axes = plt.subplots(len(PANELS), 4, figsize=(13, 8.5))
     for i, (quantity, label, variables) in enumerate(PANELS):
         for j, variable in enumerate(variables):
             ax = axes[i, j]
             for side, colour, name in SIDES:
-                curve = _mean_sd(curves.get((quantity, variable, side), drawn.iloc[:0]))
+                curve = curves.get((quantity, variable, side))
                 if curve is None:
                     continue
                 pct, mean, sd, n = curve
@@ -92,21 +103,52 @@ def plot_cohort(table: pd.DataFrame, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def draw_here(jobs) -> None:
+    """Draw ``(curves, path, title)`` jobs (:func:`plot_curves`) one after the other in this process."""
+    for job in jobs:
+        plot_curves(*job)
+
+
 def _file_name(subject: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", subject) or "subject"
 
 
-def write_cohort(items, folder) -> Path:
-    """``folder`` (atomically): the cohort table, a plot per subject and one for the session."""
+def write_cohort(items, folder, draw=draw_here) -> Path:
+    """``folder`` (atomically): the cohort table, a plot per subject and one for the session. ``draw``: a callable
+    given the plots' ``(curves, path, title)`` jobs that draws them all (:func:`draw_here`; a batch: its workers)."""
     table = cohort_table(items)
     with atomic_folder(folder) as tmp:
-        (tmp / "cycles.csv").write_text(csv_text(table, FLOAT_FORMAT), encoding="utf-8", newline="\n")
+        write_chunks_atomic(tmp / "cycles.csv", _table_text(items))
         if len(table):
-            for subject, rows in table.groupby("subject"):
-                plot_cohort(rows, tmp / f"subject_{_file_name(str(subject))}.png", f"subject {subject}")
-            plot_cohort(
-                table,
-                tmp / "session.png",
-                f"session ({table['subject'].nunique()} subjects, {table['trial'].nunique()} trials)",
+            jobs = [
+                (cohort_curves(rows), tmp / f"subject_{_file_name(str(subject))}.png", f"subject {subject}")
+                for subject, rows in table.groupby("subject")
+            ]
+            jobs.append(
+                (
+                    cohort_curves(table),
+                    tmp / "session.png",
+                    f"session ({table['subject'].nunique()} subjects, {table['trial'].nunique()} trials)",
+                )
             )
+            draw(jobs)
     return Path(folder)
+
+
+def _table_text(items):
+    """The text of :func:`cohort_table` (as ``csv_text`` writes it): each trial's ``cycles.csv`` line by line behind
+    its trial and subject, the values as the trial wrote them (``FLOAT_FORMAT``: parsing and formatting them again was
+    a quarter of a batch's cohort step); a file with other columns (not this version's) goes through the table."""
+    columns = ["trial", "subject", *COLUMNS]
+    yield csv_text(pd.DataFrame(columns=columns), FLOAT_FORMAT)
+    for trial, subject, path in items:
+        path = Path(path)
+        if not path.is_file():
+            continue
+        lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+        if not lines or lines[0].rstrip("\n").split(",") != list(COLUMNS):
+            yield csv_text(cohort_table([(trial, subject, path)]), FLOAT_FORMAT, header=False)
+            continue
+        prefix = csv_text(pd.DataFrame({"trial": [trial], "subject": [subject]}), FLOAT_FORMAT, header=False)
+        prefix = prefix.rstrip("\n") + ","
+        yield "".join(prefix + line for line in lines[1:])

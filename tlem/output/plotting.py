@@ -19,6 +19,10 @@ PLOTS = {
     "none": "no plots",
 }
 DEFAULT_PLOTS = "all"
+#: ``tlem batch``'s (and ``run_batch``'s) default: no per-trial figure. A session's figures are its cohort plots
+#: (``OUT/cohort/``, drawn in every case); a trial's own figures would be most of its time (drawn by a worker, one
+#: process: ~2.5 s of ~3.5 s with every plot, docs/performance.md), and ``--plots summary|all`` draws them
+DEFAULT_BATCH_PLOTS = "none"
 
 
 def pyplot():

@@ -59,9 +59,9 @@ from tlem.errors import TlemError
 from tlem.output import batch as batch_report
 from tlem.output.folders import prepare_output, release_lock
 from tlem.output.gait import write_results
-from tlem.output.plotting import DEFAULT_PLOTS, PLOTS
+from tlem.output.plotting import DEFAULT_BATCH_PLOTS, DEFAULT_PLOTS, PLOTS
 from tlem.pipeline.arguments import check_run_arguments
-from tlem.pipeline.cluster import dask_client
+from tlem.pipeline.cluster import drawn_on, session_client
 from tlem.pipeline.gait import prepare_motion, run_gait, scale_subject, solve_muscles
 from tlem.pipeline.results import GaitResults
 from tlem.pipeline.settings import RunSettings
@@ -291,9 +291,10 @@ def input_files(spec: TrialSpec) -> list[Path]:
     return files
 
 
-def input_hash(spec: TrialSpec, plots: str = DEFAULT_PLOTS) -> str:
+def input_hash(spec: TrialSpec, plots: str = DEFAULT_BATCH_PLOTS) -> str:
     """SHA-256 of the run's inputs (file names and contents) and settings, and of tlem's version; ``plots``
-    (``--plots``) too when not the default, so that a rerun asking for other plots runs the trial again."""
+    (``--plots``, default the batch's) too when not ``all``, so that a rerun asking for other plots runs the trial
+    again."""
     digest = hashlib.sha256()
     description = {
         "tlem_version": tlem.__version__,
@@ -305,7 +306,7 @@ def input_hash(spec: TrialSpec, plots: str = DEFAULT_PLOTS) -> str:
         "coordinates_model": spec.coordinates_model,
         "markerset": None if spec.markerset is None else Path(spec.markerset).name,
     }
-    if plots != DEFAULT_PLOTS:  # the default's hash as before --plots existed: earlier results stay complete
+    if plots != DEFAULT_PLOTS:  # every plot: the hash as before --plots existed (earlier results stay complete)
         description["plots"] = plots
     digest.update(json.dumps(description, sort_keys=True, default=str).encode())
     for path in input_files(spec):
@@ -394,7 +395,7 @@ def run_spec(spec: TrialSpec) -> GaitResults:
     return results
 
 
-def run_trial(spec: TrialSpec, out_root: str, plots: str = DEFAULT_PLOTS) -> dict:
+def run_trial(spec: TrialSpec, out_root: str, plots: str = DEFAULT_BATCH_PLOTS) -> dict:
     """One trial: skipped if complete, else run and written to ``out_root/<name>`` (``plots``: which figures,
     :data:`tlem.output.plotting.PLOTS`); never raises (a row)."""
     started = clock.perf_counter()
@@ -453,7 +454,7 @@ def run_batch(
     client=None,
     force: bool = False,
     progress: bool = True,
-    plots: str = DEFAULT_PLOTS,
+    plots: str = DEFAULT_BATCH_PLOTS,
 ) -> pd.DataFrame:
     """Run a session's trials (see the module doc) and return the batch report.
 
@@ -491,13 +492,16 @@ def run_batch(
             pending.append(spec)
     if progress and rows:
         print(f"{len(rows)} of {len(specs)} trials have a complete result of the same inputs and settings: skipped")
+    order = [spec.name for spec in specs]
     if pending:
-        rows += _run_tasks(pending, out, client, workers, scheduler, progress, started, len(rows), len(specs), plots)
+        with session_client(client, workers, scheduler) as running:
+            rows += _run_tasks(pending, out, running, progress, started, len(rows), len(specs), plots)
+            report = batch_report.write_report(rows, order, out, draw=drawn_on(running))
     else:
         batch_report.make_batch_folder(out)
-    report = batch_report.write_report(rows, [spec.name for spec in specs], out)
+        report = batch_report.write_report(rows, order, out)
     if progress:
-        batch_report.print_report(report, out, clock.perf_counter() - started)
+        batch_report.print_report(report, out, clock.perf_counter() - started, plots)
     return report
 
 
@@ -505,58 +509,46 @@ def _run_tasks(
     specs,
     out: Path,
     client,
-    workers,
-    scheduler,
     progress: bool,
     started: float,
     before: int,
     total: int,
-    plots: str = DEFAULT_PLOTS,
+    plots: str = DEFAULT_BATCH_PLOTS,
 ) -> list[dict]:
-    """The trials' tasks on the cluster (the given client, the scheduler's, or a new LocalCluster); their rows."""
+    """The trials' tasks on the client's cluster; their rows."""
     from distributed import as_completed  # on first use (tlem.pipeline.cluster)
 
-    own = client is None
-    cluster = None
-    if own:
-        client, cluster = dask_client(workers, scheduler)
     rows = []
-    try:
-        batch_report.make_batch_folder(out)
-        tag = uuid.uuid4().hex[:8]  # keys unique to this batch: a rerun in one client must run the tasks again
-        futures = {
-            client.submit(run_trial, spec, str(out), plots, key=f"tlem-trial-{spec.name}-{tag}", pure=False): spec
-            for spec in specs
-        }
-        for future in as_completed(futures):
-            spec = futures[future]
-            try:
-                row = future.result()
-            except Exception as error:  # noqa: BLE001 - KilledWorker and the like: this trial failed, go on
-                row = batch_report.with_warnings(
-                    {
-                        "trial": spec.name,
-                        "subject": spec.subject,
-                        "status": "failed",
-                        "seconds": float("nan"),
-                        "error": batch_report.one_line(f"the task was lost: {type(error).__name__}: {error}"),
-                        "folder": str(out / spec.name),
-                        "input_hash": "",
-                    },
-                    [],
-                )
-            rows.append(row)
-            if progress:
-                print(
-                    f"[{before + len(rows)}/{total}] {row['trial']:24s} {row['status']:8s} {row['seconds']:7.1f} s"
-                    f"   (batch {clock.perf_counter() - started:.0f} s)"
-                    + batch_report.warning_words(row)
-                    + (f"   {row['error']}" if row["error"] else ""),
-                    flush=True,
-                )
-    finally:
-        if own:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    batch_report.make_batch_folder(out)
+    tag = uuid.uuid4().hex[:8]  # keys unique to this batch: a rerun in one client must run the tasks again
+    futures = {
+        client.submit(run_trial, spec, str(out), plots, key=f"tlem-trial-{spec.name}-{tag}", pure=False): spec
+        for spec in specs
+    }
+    for future in as_completed(futures):
+        spec = futures[future]
+        try:
+            row = future.result()
+        except Exception as error:  # noqa: BLE001 - KilledWorker and the like: this trial failed, go on
+            row = batch_report.with_warnings(
+                {
+                    "trial": spec.name,
+                    "subject": spec.subject,
+                    "status": "failed",
+                    "seconds": float("nan"),
+                    "error": batch_report.one_line(f"the task was lost: {type(error).__name__}: {error}"),
+                    "folder": str(out / spec.name),
+                    "input_hash": "",
+                },
+                [],
+            )
+        rows.append(row)
+        if progress:
+            print(
+                f"[{before + len(rows)}/{total}] {row['trial']:24s} {row['status']:8s} {row['seconds']:7.1f} s"
+                f"   (batch {clock.perf_counter() - started:.0f} s)"
+                + batch_report.warning_words(row)
+                + (f"   {row['error']}" if row["error"] else ""),
+                flush=True,
+            )
     return rows

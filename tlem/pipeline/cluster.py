@@ -9,15 +9,54 @@ import sys
 from contextlib import contextmanager
 
 from tlem.errors import TlemError
-from tlem.output.batch import one_line
+
+# tlem's own modules (the pipeline, the writers) are imported where used: `tlem batch` starts the workers' fork
+# server (start_worker_server) before it imports them, so that the server's imports and its own run side by side
 
 CONNECT_TIMEOUT_S = 20.0
 WORKER_TIMEOUT_S = 60.0
 
 
+@contextmanager
+def session_client(client, workers: int | None, scheduler: str | None):
+    """The client a batch runs on: ``client`` when given (left open), else :func:`dask_client`'s, closed with its
+    cluster at the end (also on Ctrl-C)."""
+    if client is not None:
+        yield client
+        return
+    client, cluster = dask_client(workers, scheduler)
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def drawn_on(client):
+    """A ``draw`` for :func:`tlem.output.cohort.write_cohort`: the cohort's plots as tasks on the client's workers
+    (matplotlib imported there already, the plots at once); a plot whose task fails is drawn in this process."""
+
+    from tlem.output.cohort import draw_here, plot_curves
+
+    def draw(jobs) -> None:
+        futures = [client.submit(plot_curves, *job, pure=False) for job in jobs]
+        failed = []
+        for job, future in zip(jobs, futures, strict=True):
+            try:
+                future.result()
+            except Exception:  # noqa: BLE001 - a lost worker, a failed drawing: this process draws it instead
+                failed.append(job)
+        draw_here(failed)
+
+    return draw
+
+
 def dask_client(workers: int | None, scheduler: str | None):
     """(client, cluster or None): the scheduler's, or a new LocalCluster's (processes, one thread each)."""
     from distributed import Client, LocalCluster  # on first use: 0.6 s, and a rerun that skips every trial needs none
+
+    from tlem.output.batch import one_line
 
     if scheduler is not None:
         try:
@@ -48,6 +87,22 @@ def dask_client(workers: int | None, scheduler: str | None):
 WORKER_PRELOAD = ("distributed", "tlem.pipeline.batch", "matplotlib.pyplot")
 
 
+def _fork_server_here() -> bool:
+    return sys.platform.startswith("linux") and "forkserver" in multiprocessing.get_all_start_methods()
+
+
+def start_worker_server() -> None:
+    """Start the fork server a LocalCluster's workers will be forked from (:func:`_workers_forked_warm`) now, so that
+    its imports of :data:`WORKER_PRELOAD` (~2.5 s) run beside this process's own work until the cluster is made; a
+    no-op where workers are spawned, or where the server runs already. Its process ends with this one."""
+    if not _fork_server_here():
+        return
+    from multiprocessing import forkserver
+
+    forkserver.set_forkserver_preload(list(WORKER_PRELOAD))
+    forkserver.ensure_running()
+
+
 @contextmanager
 def _workers_forked_warm():
     """On Linux, the LocalCluster made inside starts its workers from multiprocessing's fork server, which imports
@@ -55,13 +110,20 @@ def _workers_forked_warm():
     fork); elsewhere, Dask's default (spawn: each worker imports them on its first trial)."""
     import dask
 
-    if not sys.platform.startswith("linux") or "forkserver" not in multiprocessing.get_all_start_methods():
+    if not _fork_server_here():
         yield
         return
     from distributed.utils import get_mp_context
 
-    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+    with dask.config.set(
+        {
+            "distributed.worker.multiprocessing-method": "forkserver",
+            # the workers' statistical profiler (the dashboard's; a local cluster here has none) samples every
+            # thread's stack every 10 ms
+            "distributed.worker.profile.enabled": False,
+        }
+    ):
         # Dask sets its own preload list on its first call; ours replaces it before the server starts (once a
-        # process: a server already running keeps what it imported)
+        # process: a server already running, start_worker_server's, keeps what it imported)
         get_mp_context().set_forkserver_preload(list(WORKER_PRELOAD))
         yield
