@@ -18,5 +18,9 @@ SPECIMEN_LEG_MASS_KG = 5.9888 + 2.2647 + 0.045582 + 0.65808  # TLEM 2.0 Table A1
 DUMAS_2007_MALE_LEG_FRACTION = (12.3 + 4.8 + 1.2) / 100.2
 SPECIMEN_MASS_KG = round(SPECIMEN_LEG_MASS_KG / DUMAS_2007_MALE_LEG_FRACTION, 1)
 
+#: Every joint whose contact force a run computes, in the order of the tables and files (``<joint>_<side>``): the
+#: one list of them (the contact-force stage, plausibility checks, cycle tables, cohort plots use it).
+CONTACT_JOINTS = ("hip", "knee", "ankle", "patellofemoral")
+
 # The isometric strength curves' specific tension (N/cm²), thesis ch. 4.2.2 (tlem.analyses.strength).
 DEFAULT_STRENGTH_SIGMA_N_CM2 = 27.0

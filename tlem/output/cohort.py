@@ -15,10 +15,10 @@ import numpy as np
 import pandas as pd
 
 from tlem.io.files import csv_text, write_chunks_atomic
+from tlem.model.defaults import CONTACT_JOINTS
 from tlem.output.cycles import COLUMNS, FLOAT_FORMAT
 from tlem.output.folders import atomic_folder
 from tlem.output.plotting import TITLE_Y, fixed_layout, pyplot, top_title
-from tlem.stages.contact_forces import CONTACT_JOINTS
 
 PANELS = (  # (quantity, unit label, variables): one row of the figure each
     ("angle", "angle (deg)", ("hip_flexion", "hip_adduction", "knee_angle", "ankle_angle")),

@@ -27,15 +27,17 @@ The batch (:mod:`tlem.output.batch`) concatenates the tables of a session with t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from tlem.io.files import csv_text, write_chunks_atomic
 from tlem.io.trial import cycles_inside
-from tlem.output.gait_plots import group_activations, group_forces
-from tlem.pipeline.results import GaitResults
-from tlem.stages.contact_forces import CONTACT_JOINTS
+from tlem.model.defaults import CONTACT_JOINTS
+
+if TYPE_CHECKING:
+    from tlem.pipeline.results import GaitResults
 
 PERCENT = np.linspace(0.0, 100.0, 101)
 COLUMNS = ("side", "cycle", "cycle_start_s", "cycle_end_s", "percent", "quantity", "variable", "unit", "value")
@@ -88,6 +90,8 @@ def _part_signals(results: GaitResults, side: str) -> list[tuple[str, str, str, 
     parts, sides = list(mmodel.tags["part"]), list(mmodel.tags["side"])
     if len(parts) != results.muscle_forces.shape[1]:
         return []
+    from tlem.output.gait_plots import group_activations, group_forces  # the plots' (heavy): where used
+
     forces = group_forces(results.muscle_forces, parts, sides)
     activations = group_activations(results.activations, parts, sides, mmodel.parameters["pcsa"])
     out = []

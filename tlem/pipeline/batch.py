@@ -51,6 +51,7 @@ import uuid
 from collections import OrderedDict
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import pandas as pd
 
@@ -58,14 +59,13 @@ import tlem
 from tlem.errors import TlemError
 from tlem.output import batch as batch_report
 from tlem.output.folders import prepare_output, release_lock
-from tlem.output.gait import write_results
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, DEFAULT_PLOTS, PLOTS
-from tlem.pipeline.arguments import check_run_arguments
 from tlem.pipeline.cluster import drawn_on, session_client
-from tlem.pipeline.gait import prepare_motion, run_gait, scale_subject, solve_muscles
-from tlem.pipeline.results import GaitResults
 from tlem.pipeline.settings import RunSettings
-from tlem.stages.calibration import ScaledModel
+
+if TYPE_CHECKING:  # the run's modules are imported where a trial runs: the command's own process needs none
+    from tlem.pipeline.results import GaitResults
+    from tlem.stages.calibration import ScaledModel
 
 KEYS = (
     "trial",
@@ -362,6 +362,9 @@ def run_spec(spec: TrialSpec) -> GaitResults:
     process runs and kept for the others (``prepare_motion(scaled=...)``); a trial that scales a model of its
     own (no static trial, the mass from the file, given coordinates) runs as ``run_gait`` runs it.
     """
+    from tlem.pipeline.arguments import check_run_arguments  # where a trial runs: `tlem batch` itself runs none
+    from tlem.pipeline.gait import prepare_motion, run_gait, scale_subject, solve_muscles  # (its workers do)
+
     key = scaling_hash(spec)
     args = spec.run_arguments()
     if key is None:
@@ -426,6 +429,8 @@ def run_trial(spec: TrialSpec, out_root: str, plots: str = DEFAULT_BATCH_PLOTS) 
             prepare_output(folder, inputs=input_files(spec))
             results = run_spec(spec)
             results.summary["batch"] = {"input_hash": digest, "name": spec.name, "subject": spec.subject}
+            from tlem.output.gait import write_results  # where a trial runs (a worker), as run_spec's imports
+
             write_results(results, folder, plots=plots)
             row["status"] = "done"
             batch_report.with_warnings(row, results.summary.get("warnings"), results.summary.get("verdict"))

@@ -37,7 +37,7 @@ def drawn_on(client):
     """A ``draw`` for :func:`tlem.output.cohort.write_cohort`: the cohort's plots as tasks on the client's workers
     (matplotlib imported there already, the plots at once); a plot whose task fails is drawn in this process."""
 
-    from tlem.output.cohort import draw_here, plot_curves
+    from tlem.output.cohort import draw_here, plot_curves  # pandas: after start_worker_server (module text)
 
     def draw(jobs) -> None:
         futures = [client.submit(plot_curves, *job, pure=False) for job in jobs]
@@ -56,7 +56,7 @@ def dask_client(workers: int | None, scheduler: str | None):
     """(client, cluster or None): the scheduler's, or a new LocalCluster's (processes, one thread each)."""
     from distributed import Client, LocalCluster  # on first use: 0.6 s, and a rerun that skips every trial needs none
 
-    from tlem.output.batch import one_line
+    from tlem.output.batch import one_line  # pandas: after start_worker_server (module text)
 
     if scheduler is not None:
         try:
@@ -84,7 +84,7 @@ def dask_client(workers: int | None, scheduler: str | None):
 
 #: what a LocalCluster's worker processes start with already imported (:func:`_workers_forked_warm`): Dask, a trial's
 #: stages and writers, matplotlib (the imports of a trial, ~2 s a worker on 2 cores when each did them itself)
-WORKER_PRELOAD = ("distributed", "tlem.pipeline.batch", "matplotlib.pyplot")
+WORKER_PRELOAD = ("distributed", "tlem.pipeline.batch", "tlem.pipeline.gait", "tlem.output.gait", "matplotlib.pyplot")
 
 
 def _fork_server_here() -> bool:

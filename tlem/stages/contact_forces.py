@@ -21,13 +21,11 @@ import pinocchio as pin
 from muscles import MuscleData
 from muscles.reactions import RigidLink, muscle_loads
 from tlem.model.build import TlemModel
+from tlem.model.defaults import CONTACT_JOINTS
 from tlem.model.muscle_set import TlemMuscles
 from tlem.stages.inverse_dynamics import GroundReaction, InverseDynamicsResult, ground_reaction_forces
 from tlem.stages.muscle_solve import LigamentLoads, MusclePaths
 
-#: Every joint whose contact force a run computes, in the order of the tables and files (``<joint>_<side>``): the
-#: one list of them (plausibility checks, cycle tables, cohort plots use it).
-CONTACT_JOINTS = ("hip", "knee", "ankle", "patellofemoral")
 _RNEA_JOINTS = {  # name -> (Pinocchio joint whose data.f is the reaction, distal body); the patellofemoral is not one
     "hip": ("hip_rotation", "femur"),
     "knee": ("knee_angle", "tibia"),
