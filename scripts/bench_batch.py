@@ -137,8 +137,12 @@ def main() -> None:
         f"plain loop, per trial (median): {sorted(loop_trials)[len(loop_trials) // 2]:.2f} s, of which "
         f"write_results (tables, plots, viewer file) {writing:.2f} s"
     )
-    speedup = one / rows[2][1]
-    print(f"goal >= 1.7x with 2 workers over 1: {'met' if speedup >= 1.7 else 'NOT met'} ({speedup:.2f}x)")
+    per_trial, over_loop = rows[2][1] / args.trials, loop_wall / rows[2][1]
+    print(
+        f"issue 31's goals with 2 workers: <= 1 s per trial {'met' if per_trial <= 1.0 else 'NOT met'} "
+        f"({per_trial:.2f} s), >= 1.7x the plain loop {'met' if over_loop >= 1.7 else 'NOT met'} ({over_loop:.2f}x); "
+        f"over 1 worker {one / rows[2][1]:.2f}x"
+    )
 
 
 if __name__ == "__main__":
