@@ -467,7 +467,8 @@ def run_batch(
     :class:`tlem.pipeline.batch.TrialSpec`; ``out``: the batch folder; ``workers``: LocalCluster worker
     processes (default: the CPU count); ``scheduler``: an existing scheduler's address instead;
     ``client``: an existing ``distributed.Client`` instead of both; ``force``: as ``tlem run --force``;
-    ``plots``: which figures each trial draws (:data:`tlem.output.plotting.PLOTS`).
+    ``plots``: which figures each trial draws (:data:`tlem.output.plotting.PLOTS`; by default none,
+    :data:`tlem.output.plotting.DEFAULT_BATCH_PLOTS`: the session's figures are its cohort plots).
     """
     if plots not in PLOTS:
         raise ValueError(f"plots must be one of {', '.join(PLOTS)}, not {plots!r}")
