@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 import tlem.pipeline.batch as batch
+import tlem.pipeline.gait as pipeline_gait
 from tlem.pipeline.batch import TrialSpec, scaling_hash
 from tlem.pipeline.gait import run_gait
 from tlem.pipeline.settings import RunSettings
@@ -38,13 +39,13 @@ def test_scaling_hash_is_the_subjects_not_the_trials():
 
 def test_trials_share_the_scaled_model_and_match_run_gait(monkeypatch):
     calls = []
-    original = batch.scale_subject
+    original = pipeline_gait.scale_subject  # run_spec imports it where a trial runs
 
     def counted(*args, **kw):
         calls.append(args)
         return original(*args, **kw)
 
-    monkeypatch.setattr(batch, "scale_subject", counted)
+    monkeypatch.setattr(pipeline_gait, "scale_subject", counted)
     monkeypatch.setattr(batch, "_scaled", batch._scaled.__class__())
     first, second = spec("w0", (0.60, 0.85)), spec("w1", (1.10, 1.35))
     results = [batch.run_spec(first), batch.run_spec(second)]
