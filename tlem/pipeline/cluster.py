@@ -100,7 +100,10 @@ def start_worker_server() -> None:
     from multiprocessing import forkserver
 
     forkserver.set_forkserver_preload(list(WORKER_PRELOAD))
-    forkserver.ensure_running()
+    try:
+        forkserver.ensure_running()
+    except OSError:  # no process to be had now (limits): the cluster starts it, or fails, when it is made
+        pass
 
 
 @contextmanager
