@@ -423,6 +423,7 @@ def test_batch_command_on_a_separate_scheduler_and_worker(tmp_path):
     assert dict(zip(report.trial, report.status, strict=False)) == {"w": "done", "missing": "failed"}
     assert "no_such_walk.c3d: no such file" in report.set_index("trial").loc["missing", "error"]
     assert "[2/2]" in done.stdout and "1 done, 0 skipped, 1 failed" in done.stdout
+    assert done.stdout.startswith(f"2 of 2 trials to run on the Dask scheduler at {address} ...")  # before any trial
     assert _complete(tmp_path / "out" / "w", input_hash(read_session(session)[0]))
     # the batch's default: no per-trial figure, said in its summary; the cohort plots drawn (by the worker)
     assert not list((tmp_path / "out" / "w").glob("*.png"))

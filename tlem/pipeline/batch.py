@@ -45,6 +45,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 import time as clock
 import tomllib
 import uuid
@@ -500,6 +501,15 @@ def run_batch(
         print(f"{len(rows)} of {len(specs)} trials have a complete result of the same inputs and settings: skipped")
     order = [spec.name for spec in specs]
     if pending:
+        if progress:
+            where = (
+                "the given Dask client"
+                if client is not None
+                else f"the Dask scheduler at {scheduler}"
+                if scheduler is not None
+                else f"a local cluster of {workers or os.cpu_count() or 1} worker processes"
+            )
+            print(f"{len(pending)} of {len(specs)} trials to run on {where} ...", flush=True)
         with session_client(client, workers, scheduler) as running:
             rows += _run_tasks(pending, out, running, progress, started, len(rows), len(specs), plots)
             report = batch_report.write_report(rows, order, out, draw=drawn_on(running))
