@@ -218,6 +218,7 @@ def test_cohort_mean_and_sd_over_cycles(tmp_path):
     out = write_cohort(paths, tmp_path / "cohort")
     assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".")) == [
         "cycles.csv",
+        "inputs.json",
         "session.png",
         "subject_s1.png",
     ]
@@ -245,6 +246,36 @@ def test_cohort_table_is_the_trials_tables_behind_their_names(tmp_path):
     table = pd.read_csv(out / "cycles.csv")
     assert set(table["trial"]) == {"t0", 'walk, "fast"', "old"}
     assert table.loc[table["trial"] == "old", "unit"].isna().all()
+
+
+def test_a_cohort_of_the_same_trials_is_kept_and_redrawn_when_they_change(tmp_path):
+    from tlem.output.cohort import INPUTS_FILE, write_cohort
+    from tlem.output.cycles import write_cycle_table
+
+    items = []
+    for k in range(2):
+        write_cycle_table(_synthetic_results(60.0 + 20 * k), tmp_path / f"run{k}")
+        items.append((f"t{k}", "s1", tmp_path / f"run{k}" / "cycles.csv"))
+    drawn = []
+
+    def draw(jobs):  # a stand-in for the plots: a file each
+        drawn.append([job[1].name for job in jobs])
+        for job in jobs:
+            job[1].write_bytes(b"png")
+
+    out = write_cohort(items, tmp_path / "cohort", draw=draw)
+    assert drawn == [["subject_s1.png", "session.png"]]
+    assert json.loads((out / INPUTS_FILE).read_text())["files"] == ["cycles.csv", "session.png", "subject_s1.png"]
+    write_cohort(items, out, draw=draw)
+    assert len(drawn) == 1  # the same inputs, every file there: kept
+    (out / "session.png").unlink()
+    write_cohort(items, out, draw=draw)
+    assert len(drawn) == 2  # a file gone: written again
+    write_cycle_table(_synthetic_results(90.0), tmp_path / "run1")
+    write_cohort(items, out, draw=draw)
+    assert len(drawn) == 3  # a trial's table changed: written again
+    write_cohort(items[:1], out, draw=draw)
+    assert len(drawn) == 4  # another set of trials
 
 
 def test_cohort_plots_are_drawn_on_the_workers_and_here_where_a_task_fails(tmp_path):

@@ -1,23 +1,27 @@
 """A session's cohort tables and plots: the trials' ``cycles.csv`` side by side.
 
 ``cohort/cycles.csv`` is every trial's :mod:`tlem.output.cycles` table with ``trial`` and ``subject``
-columns in front; ``cohort/<subject>.png`` and ``cohort/session.png`` plot mean ± SD over the cycles
+columns in front; ``cohort/subject_<subject>.png`` and ``cohort/session.png`` plot mean ± SD over the cycles
 (all cycles of all trials of the subject, or of the session; per side) of the joint angles, the joint
-moments per kg and the contact forces in %BW.
+moments per kg and the contact forces in %BW; ``cohort/inputs.json`` holds the digest of the trials' tables they
+were made from, so that a rerun of the same trials keeps the folder as it is.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from tlem.io.files import csv_text, write_chunks_atomic
+import tlem
+from tlem.io.files import csv_text, write_chunks_atomic, write_text_atomic
 from tlem.model.defaults import CONTACT_JOINTS
 from tlem.output.cycles import COLUMNS, FLOAT_FORMAT
-from tlem.output.folders import atomic_folder
+from tlem.output.folders import atomic_folder, is_tlem_result
 from tlem.output.plotting import TITLE_Y, fixed_layout, pyplot, top_title
 
 PANELS = (  # (quantity, unit label, variables): one row of the figure each
@@ -113,9 +117,44 @@ def _file_name(subject: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", subject) or "subject"
 
 
+#: in the cohort folder: the digest of its inputs and the files written from them (a rerun of the same trials keeps them)
+INPUTS_FILE = "inputs.json"
+
+
+def cohort_digest(items) -> str:
+    """SHA-256 of tlem's version and of each item's trial, subject and ``cycles.csv`` bytes (a missing file too)."""
+    digest = hashlib.sha256(tlem.__version__.encode())
+    for trial, subject, path in items:
+        digest.update(json.dumps([str(trial), str(subject)]).encode())
+        try:
+            digest.update(Path(path).read_bytes())
+        except OSError:
+            digest.update(b"<missing>")
+    return digest.hexdigest()
+
+
+def _kept(folder: Path, digest: str) -> bool:
+    """Whether ``folder`` is a cohort written from the inputs of ``digest`` with all its files still there."""
+    try:
+        info = json.loads((folder / INPUTS_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return (
+        isinstance(info, dict)
+        and info.get("input_hash") == digest
+        and is_tlem_result(folder)
+        and all((folder / name).is_file() for name in info.get("files", []))
+    )
+
+
 def write_cohort(items, folder, draw=draw_here) -> Path:
-    """``folder`` (atomically): the cohort table, a plot per subject and one for the session. ``draw``: a callable
+    """``folder`` (atomically): the cohort table, a plot per subject and one for the session; kept as it is when it
+    was written from the same inputs (:func:`cohort_digest`) and none of its files is gone. ``draw``: a callable
     given the plots' ``(curves, path, title)`` jobs that draws them all (:func:`draw_here`; a batch: its workers)."""
+    folder = Path(folder)
+    digest = cohort_digest(items)
+    if _kept(folder, digest):
+        return folder
     table = cohort_table(items)
     with atomic_folder(folder) as tmp:
         write_chunks_atomic(tmp / "cycles.csv", _table_text(items))
@@ -132,7 +171,9 @@ def write_cohort(items, folder, draw=draw_here) -> Path:
                 )
             )
             draw(jobs)
-    return Path(folder)
+        files = sorted(p.name for p in tmp.iterdir() if not p.name.startswith("."))
+        write_text_atomic(tmp / INPUTS_FILE, json.dumps({"input_hash": digest, "files": files}, indent=1) + "\n")
+    return folder
 
 
 def _table_text(items):
