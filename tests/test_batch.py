@@ -248,6 +248,59 @@ def test_cohort_table_is_the_trials_tables_behind_their_names(tmp_path):
     assert table.loc[table["trial"] == "old", "unit"].isna().all()
 
 
+@pytest.mark.parametrize(
+    "change",
+    [
+        lambda text: text.rstrip("\n"),  # no line end after the last row
+        lambda text: text.replace("\n", "\n\n", 3),  # blank lines
+        lambda text: text.replace("\n", "\r\n"),  # CRLF
+        lambda text: text.replace(",angle,", ',"angle",', 2),  # quoted fields
+    ],
+    ids=["no final line end", "blank lines", "crlf", "quotes"],
+)
+def test_a_cycles_file_tlem_did_not_write_so_goes_through_the_table(tmp_path, change):
+    from tlem.io.files import csv_text
+    from tlem.output.cohort import cohort_table, write_cohort
+    from tlem.output.cycles import FLOAT_FORMAT, write_cycle_table
+
+    items = []
+    for k in range(2):
+        write_cycle_table(_synthetic_results(60.0 + 20 * k), tmp_path / f"run{k}")
+        items.append((f"t{k}", "s1", tmp_path / f"run{k}" / "cycles.csv"))
+    first = items[0][2]
+    first.write_bytes(change(first.read_text(encoding="utf-8")).encode())
+    out = write_cohort(items, tmp_path / "cohort", draw=lambda jobs: None)
+    assert (out / "cycles.csv").read_text(encoding="utf-8") == csv_text(cohort_table(items), FLOAT_FORMAT)
+    assert len(pd.read_csv(out / "cycles.csv")) == 2 * len(pd.read_csv(items[1][2]))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the fork server is Linux's")
+def test_the_workers_fork_server_starts_with_the_environment_dask_gives_workers(tmp_path):
+    """`tlem batch` starts the server before Dask's nanny could set one BLAS thread a worker: the server (and every
+    worker forked from it, whose starting environment /proc shows) must have it from the start."""
+    probe = """
+import os
+os.environ["OPENBLAS_NUM_THREADS"] = os.environ["OMP_NUM_THREADS"] = "2"
+if __name__ == "__main__":
+    from tlem.pipeline.cluster import dask_client, start_worker_server
+    start_worker_server()
+    assert os.environ["OPENBLAS_NUM_THREADS"] == "2"  # this process's own is left as it was
+    client, cluster = dask_client(1, None)
+    try:
+        start = client.run(lambda: open(f"/proc/{os.getpid()}/environ", "rb").read().split(b"\\0"))
+    finally:
+        client.close()
+        cluster.close()
+    (environ,) = start.values()
+    print(sorted(v.decode() for v in environ if v.split(b"=")[0] in (b"OPENBLAS_NUM_THREADS", b"OMP_NUM_THREADS")))
+"""
+    script = tmp_path / "probe.py"
+    script.write_text(probe)
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines()[-1] == "['OMP_NUM_THREADS=1', 'OPENBLAS_NUM_THREADS=1']"
+
+
 def test_a_cohort_of_the_same_trials_is_kept_and_redrawn_when_they_change(tmp_path):
     from tlem.output.cohort import INPUTS_FILE, write_cohort
     from tlem.output.cycles import write_cycle_table
@@ -289,17 +342,20 @@ def test_cohort_plots_are_drawn_on_the_workers_and_here_where_a_task_fails(tmp_p
     curves = cohort_curves(cohort_table([("t", "s", tmp_path / "cycles.csv")]))
     assert curves[("moment_per_kg", "knee_angle", "r")][3] == 1  # one cycle of that side
 
-    class LosesOneTask:  # a client whose task for lost.png fails (a lost worker)
+    class LosesOneTask:  # a client whose task for lost.png fails (a lost worker) and whose worker draws
+        # elsewhere.png on a file system of its own (done, but no file here)
         def submit(self, fn, *args, pure=True):
-            def result():
+            def result(timeout=None):
                 if args[1].name == "lost.png":
                     raise RuntimeError("worker lost")
-                return fn(*args)
+                if args[1].name != "elsewhere.png":
+                    fn(*args)
 
-            return SimpleNamespace(result=result)
+            return SimpleNamespace(result=result, cancel=lambda: None)
 
-    drawn_on(LosesOneTask())([(curves, tmp_path / "kept.png", "a"), (curves, tmp_path / "lost.png", "b")])
-    assert (tmp_path / "kept.png").stat().st_size > 10_000 and (tmp_path / "lost.png").stat().st_size > 10_000
+    names = ("kept.png", "lost.png", "elsewhere.png")
+    drawn_on(LosesOneTask())([(curves, tmp_path / name, name) for name in names])
+    assert all((tmp_path / name).stat().st_size > 10_000 for name in names)
     with LocalCluster(n_workers=1, processes=False, dashboard_address=None) as cluster, Client(cluster) as client:
         drawn_on(client)([(curves, tmp_path / "on_a_worker.png", "c")])
     assert (tmp_path / "on_a_worker.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -456,7 +512,7 @@ def test_batch_command_on_a_separate_scheduler_and_worker(tmp_path):
     assert "[2/2]" in done.stdout and "1 done, 0 skipped, 1 failed" in done.stdout
     assert done.stdout.startswith(f"2 of 2 trials to run on the Dask scheduler at {address} ...")  # before any trial
     assert _complete(tmp_path / "out" / "w", input_hash(read_session(session)[0]))
-    # the batch's default: no per-trial figure, said in its summary; the cohort plots drawn (by the worker)
+    # the batch's default: no per-trial figure, said in its summary
     assert not list((tmp_path / "out" / "w").glob("*.png"))
     assert json.loads((tmp_path / "out" / "w" / "summary.json").read_text())["plots"]["choice"] == "none"
     assert (tmp_path / "out" / "cohort" / "cycles.csv").is_file()  # no complete cycle in 0.2 s: no cohort plot

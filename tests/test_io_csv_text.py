@@ -49,3 +49,18 @@ def test_negative_zero_and_nan_are_kept_apart():
 def test_an_empty_table_is_its_header():
     table = pd.DataFrame({"a": pd.Series(dtype=object), "value": pd.Series(dtype=float)})
     assert csv_text(table, "%.6g") == table.to_csv(index=False, float_format="%.6g") == "a,value\n"
+
+
+@pytest.mark.parametrize(
+    "table",
+    [
+        pd.DataFrame({"t": pd.to_datetime(["2020-01-01", None]), "v": [1.5, 2.0]}),
+        pd.DataFrame({"d": pd.to_timedelta([1.5, None], unit="s"), "v": [1.5, 2.0]}),
+        pd.DataFrame({"c": pd.Categorical([1.123456789, 2.0]), "v": [1.5, 2.0]}),
+        pd.DataFrame([[1.5, 2.0]], columns=["a", "a"]),
+        pd.DataFrame(index=range(3)),
+    ],
+    ids=["dates", "durations", "categories", "repeated names", "no columns"],
+)
+def test_other_kinds_of_tables_are_written_as_pandas_writes_them(table):
+    assert csv_text(table, "%.6g") == table.to_csv(index=False, float_format="%.6g")

@@ -50,7 +50,11 @@ def csv_text(table, float_format: str, header: bool = True) -> str:
     """``table.to_csv(index=False, header=header, float_format=float_format)`` of a pandas DataFrame, the same bytes
     (pandas writes through the csv module too, a float ``x`` as ``float_format % x`` and NaN as an empty field), with
     the floats formatted once per distinct value of a column (exact bits: -0.0 keeps its sign) instead of once per
-    cell: pandas's per-cell formatting was most of a run's table writing (docs/performance.md)."""
+    cell: pandas's per-cell formatting was most of a run's table writing (docs/performance.md). Tables of other
+    kinds (dates, durations, categories, repeated or no column names) are pandas's own ``to_csv``."""
+    kinds = [table[name].dtype for name in table.columns] if table.columns.is_unique else []
+    if not kinds or any(getattr(k, "kind", "O") in "mM" or str(k) == "category" for k in kinds):
+        return table.to_csv(index=False, header=header, float_format=float_format)
     columns = []
     for name in table.columns:
         values = table[name].to_numpy()

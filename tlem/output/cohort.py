@@ -20,6 +20,7 @@ import pandas as pd
 import tlem
 from tlem.io.files import csv_text, write_chunks_atomic, write_text_atomic
 from tlem.model.defaults import CONTACT_JOINTS
+from tlem.output import plotting
 from tlem.output.cycles import COLUMNS, FLOAT_FORMAT
 from tlem.output.folders import atomic_folder, is_tlem_result
 from tlem.output.plotting import TITLE_Y, fixed_layout, pyplot, top_title
@@ -122,8 +123,12 @@ INPUTS_FILE = "inputs.json"
 
 
 def cohort_digest(items) -> str:
-    """SHA-256 of tlem's version and of each item's trial, subject and ``cycles.csv`` bytes (a missing file too)."""
+    """SHA-256 of tlem's version, of the code that writes and draws the cohort (this module's and the plotting
+    module's source: a change of them within a version writes the cohort again), and of each item's trial, subject
+    and ``cycles.csv`` bytes (a missing file too)."""
     digest = hashlib.sha256(tlem.__version__.encode())
+    for module in (__file__, plotting.__file__):
+        digest.update(Path(module).read_bytes())
     for trial, subject, path in items:
         digest.update(json.dumps([str(trial), str(subject)]).encode())
         try:
@@ -179,17 +184,21 @@ def write_cohort(items, folder, draw=draw_here) -> Path:
 def _table_text(items):
     """The text of :func:`cohort_table` (as ``csv_text`` writes it): each trial's ``cycles.csv`` line by line behind
     its trial and subject, the values as the trial wrote them (``FLOAT_FORMAT``: parsing and formatting them again was
-    a quarter of a batch's cohort step); a file with other columns (not this version's) goes through the table."""
+    a quarter of a batch's cohort step). Only a file as :func:`tlem.output.cycles.write_cycle_table` writes it is
+    joined so (this version's header, LF line ends, one row a line, no quotes, a final line end); any other goes
+    through the table (parsed and written again)."""
     columns = ["trial", "subject", *COLUMNS]
     yield csv_text(pd.DataFrame(columns=columns), FLOAT_FORMAT)
     for trial, subject, path in items:
         path = Path(path)
         if not path.is_file():
             continue
-        lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-        if not lines or lines[0].rstrip("\n").split(",") != list(COLUMNS):
+        text = path.read_text(encoding="utf-8")
+        header, _, body = text.partition("\n")
+        rows = body.split("\n")[:-1]  # the text after the last line end: empty in a file tlem wrote
+        if header != ",".join(COLUMNS) or not text.endswith("\n") or "\r" in body or '"' in body or "" in rows:
             yield csv_text(cohort_table([(trial, subject, path)]), FLOAT_FORMAT, header=False)
             continue
         prefix = csv_text(pd.DataFrame({"trial": [trial], "subject": [subject]}), FLOAT_FORMAT, header=False)
         prefix = prefix.rstrip("\n") + ","
-        yield "".join(prefix + line for line in lines[1:])
+        yield "".join(f"{prefix}{row}\n" for row in rows)

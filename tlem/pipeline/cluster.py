@@ -7,6 +7,7 @@ import multiprocessing
 import os
 import sys
 from contextlib import contextmanager
+from pathlib import Path
 
 from tlem.errors import TlemError
 
@@ -15,6 +16,7 @@ from tlem.errors import TlemError
 
 CONNECT_TIMEOUT_S = 20.0
 WORKER_TIMEOUT_S = 60.0
+DRAW_TIMEOUT_S = 300.0  # s: a cohort plot a worker has not drawn by then is drawn here
 
 
 @contextmanager
@@ -44,8 +46,12 @@ def drawn_on(client):
         failed = []
         for job, future in zip(jobs, futures, strict=True):
             try:
-                future.result()
-            except Exception:  # noqa: BLE001 - a lost worker, a failed drawing: this process draws it instead
+                future.result(timeout=DRAW_TIMEOUT_S)
+            except Exception:  # noqa: BLE001 - a lost worker, a failed drawing, no worker left: drawn here instead
+                future.cancel()
+                failed.append(job)
+                continue
+            if not Path(job[1]).is_file():  # a worker that does not share this file system drew it elsewhere
                 failed.append(job)
         draw_here(failed)
 
@@ -75,10 +81,17 @@ def dask_client(workers: int | None, scheduler: str | None):
     n = workers if workers is not None else max(1, os.cpu_count() or 1)
     if n < 1:
         raise TlemError(f"--workers must be at least 1, got {n}")
-    with _workers_forked_warm():
-        cluster = LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
-        )
+
+    def local_cluster():
+        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+
+    try:
+        with _workers_forked_warm():
+            cluster = local_cluster()
+    except Exception:  # noqa: BLE001 - the fork server failed (its preload, no process to be had): Dask's default
+        if not _fork_server_here():
+            raise
+        cluster = local_cluster()  # spawned workers: a failing import then fails each trial in its row
     return Client(cluster), cluster
 
 
@@ -94,23 +107,56 @@ def _fork_server_here() -> bool:
 def start_worker_server() -> None:
     """Start the fork server a LocalCluster's workers will be forked from (:func:`_workers_forked_warm`) now, so that
     its imports of :data:`WORKER_PRELOAD` (~2.5 s) run beside this process's own work until the cluster is made; a
-    no-op where workers are spawned, or where the server runs already. Its process ends with this one."""
+    no-op where workers are spawned, or where the server runs already. The server starts with the environment Dask
+    gives its workers. It ends after this process, once its imports are done (also when no cluster was needed)."""
     if not _fork_server_here():
         return
     from multiprocessing import forkserver
 
+    # the environment Dask's nanny gives a worker it starts (one BLAS thread a worker, the malloc trim): a worker
+    # forked from this server has the server's, and numpy's threads are fixed when the preload imports it
+    worker_environ = {k: str(v) for k, v in _nanny_environ().items()}
+    saved = {k: os.environ.get(k) for k in worker_environ}
+    os.environ.update(worker_environ)
     forkserver.set_forkserver_preload(list(WORKER_PRELOAD))
     try:
         forkserver.ensure_running()
-    except OSError:  # no process to be had now (limits): the cluster starts it, or fails, when it is made
+    except OSError:  # no process to be had now (limits): the cluster starts it, or falls back, when it is made
         pass
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _nanny_environ() -> dict:
+    """``distributed.nanny.pre-spawn-environ``: the user's Dask configuration, else distributed's own defaults, read
+    from its ``distributed.yaml`` without importing it (0.5 s, which would delay the server); {} where it is not
+    found."""
+    import importlib.util
+
+    import dask.config
+    import yaml  # Dask's own dependency
+
+    defaults: dict = {}
+    spec = importlib.util.find_spec("distributed")
+    if spec is not None and spec.origin is not None:
+        try:
+            shipped = yaml.safe_load((Path(spec.origin).parent / "distributed.yaml").read_text(encoding="utf-8"))
+            defaults = shipped["distributed"]["nanny"]["pre-spawn-environ"]
+        except (OSError, KeyError, TypeError, yaml.YAMLError):
+            defaults = {}
+    return dict(dask.config.get("distributed.nanny.pre-spawn-environ", default=defaults) or {})
 
 
 @contextmanager
 def _workers_forked_warm():
     """On Linux, the LocalCluster made inside starts its workers from multiprocessing's fork server, which imports
     :data:`WORKER_PRELOAD` once and forks each worker from it (no thread of this process is copied, unlike a plain
-    fork); elsewhere, Dask's default (spawn: each worker imports them on its first trial)."""
+    fork); elsewhere, Dask's default (spawn: each worker imports them on its first trial). A worker the nanny starts
+    again later (after it died) is spawned: the configuration is read when a worker starts."""
     import dask
 
     if not _fork_server_here():
