@@ -598,3 +598,29 @@ def test_local_workers_start_with_a_trials_modules_imported():
         cluster.close()
     assert list(imported.values()) == [[]]
     assert list(profiling.values()) == [False]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the fork server is Linux's")
+def test_a_cluster_whose_fork_server_fails_starts_spawned_workers(monkeypatch):
+    import dask
+    import distributed
+
+    from tlem.pipeline import cluster as tlem_cluster
+
+    real = distributed.LocalCluster
+    methods = []
+
+    def local_cluster(**kw):
+        methods.append(dask.config.get("distributed.worker.multiprocessing-method"))
+        if len(methods) == 1:
+            raise RuntimeError("Nanny failed to start.")  # as LocalCluster says when the server died importing
+        return real(n_workers=1, processes=False, dashboard_address=None)
+
+    monkeypatch.setattr(distributed, "LocalCluster", local_cluster)
+    client, cluster = tlem_cluster.dask_client(1, None)
+    try:
+        assert client.submit(sum, [1, 2]).result(timeout=30) == 3
+    finally:
+        client.close()
+        cluster.close()
+    assert methods == ["forkserver", "spawn"]
