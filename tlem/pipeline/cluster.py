@@ -132,23 +132,22 @@ def start_worker_server() -> None:
 
 
 def _nanny_environ() -> dict:
-    """``distributed.nanny.pre-spawn-environ``: the user's Dask configuration, else distributed's own defaults, read
-    from its ``distributed.yaml`` without importing it (0.5 s, which would delay the server); {} where it is not
-    found."""
+    """distributed's default ``distributed.nanny.pre-spawn-environ`` (one BLAS thread a worker, the malloc trim), read
+    from its ``distributed.yaml`` without importing Dask (0.2-0.5 s, which would delay the server and a rerun that
+    needs no cluster); {} where it is not found. A user's own Dask configuration of it reaches the workers' environment
+    through the nanny, after numpy has set its threads."""
     import importlib.util
 
-    import dask.config
     import yaml  # Dask's own dependency
 
-    defaults: dict = {}
     spec = importlib.util.find_spec("distributed")
-    if spec is not None and spec.origin is not None:
-        try:
-            shipped = yaml.safe_load((Path(spec.origin).parent / "distributed.yaml").read_text(encoding="utf-8"))
-            defaults = shipped["distributed"]["nanny"]["pre-spawn-environ"]
-        except (OSError, KeyError, TypeError, yaml.YAMLError):
-            defaults = {}
-    return dict(dask.config.get("distributed.nanny.pre-spawn-environ", default=defaults) or {})
+    if spec is None or spec.origin is None:
+        return {}
+    try:
+        shipped = yaml.safe_load((Path(spec.origin).parent / "distributed.yaml").read_text(encoding="utf-8"))
+        return dict(shipped["distributed"]["nanny"]["pre-spawn-environ"] or {})
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return {}
 
 
 @contextmanager
