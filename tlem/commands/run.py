@@ -20,6 +20,7 @@ from tlem.errors import TlemError
 from tlem.output.plotting import PLOTS
 from tlem.pipeline.settings import CRITERIA, STRENGTHS, TENDON_SLACK_LENGTHS, TENDONS, RunSettings
 from tlem.pipeline.time_window import TIME_HELP, parse_time_window
+from tlem.stages.plausibility import CYCLE_PEAKS, CYCLE_PEAKS_PREDICTED, predicted_anywhere
 
 
 def add_run_options(parser) -> None:
@@ -148,18 +149,13 @@ def in_vivo_words() -> str:
     return "in vivo walking peaks: " + "; ".join(parts) + "; docs/validation/in_vivo_loads.md"
 
 
-# The one wording of a contact-force peak wherever one is printed: the maximum over a complete gait cycle (strike to
-# strike) whose stance the plates measured (tlem.io.trial.cycles_inside); any other maximum is labelled as such. A
-# run that predicted ground reactions somewhere (--grf auto, predict) counts a cycle whose stance they carried too
-# (tlem.pipeline.complete_cycles): its peaks are worded PEAK_WORDS_PREDICTED (peak_words).
-PEAK_WORDS = "per complete gait cycle on the plates"
-PEAK_WORDS_PREDICTED = "per complete gait cycle (its stance's ground reactions measured or predicted)"
+# a contact-force peak's words, the verdict's (tlem.stages.plausibility.CYCLE_PEAKS): see peak_words
+PEAK_WORDS = CYCLE_PEAKS
+PEAK_WORDS_PREDICTED = CYCLE_PEAKS_PREDICTED
 
 
 def predicted_somewhere(summary: dict) -> bool:
     """Whether the run predicted a foot's ground reaction in any frame (``summary["ground_reactions"]``)."""
-    from tlem.stages.plausibility import predicted_anywhere  # not at parser build: it imports Pinocchio
-
     return predicted_anywhere(summary.get("ground_reactions") or {})
 
 

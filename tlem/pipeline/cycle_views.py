@@ -7,8 +7,8 @@ from __future__ import annotations
 
 from tlem.analyses.gait_cycle import contact_stance_peaks, shown_cycle
 from tlem.analyses.muscle_ranking import rank_run
+from tlem.model.defaults import CONTACT_JOINTS
 from tlem.pipeline.results import GaitResults
-from tlem.stages.contact_forces import CONTACT_JOINTS
 
 __all__ = ["add_cycle_views"]
 

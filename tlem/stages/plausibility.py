@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tlem.errors import TlemError
-from tlem.stages.contact_forces import CONTACT_JOINTS
+from tlem.model.defaults import CONTACT_JOINTS  # constants only: the command line words peaks with this module
 
 G = 9.81
 
@@ -471,10 +471,12 @@ def verdict_limits() -> dict[str, dict]:
     return out
 
 
-#: what a verdict's peaks are (``peak_kind``): per complete cycle whose stance the plates measured, or, in a run that
-#: predicted ground reactions (--grf auto, predict), whose stance measured or predicted reactions carried
-CYCLE_PEAKS = "per complete cycle on the plates"
-CYCLE_PEAKS_PREDICTED = "per complete cycle (its stance's ground reactions measured or predicted)"
+#: The one wording of a contact-force peak wherever one is printed (the verdict's ``peak_kind``, the terminal, the
+#: scenario lines): the maximum over a complete gait cycle (strike to strike) whose stance the plates measured
+#: (tlem.io.trial.cycles_inside), or, in a run that predicted ground reactions (--grf auto, predict), whose stance
+#: measured or predicted reactions carried (tlem.pipeline.complete_cycles); any other maximum is labelled as such
+CYCLE_PEAKS = "per complete gait cycle on the plates"
+CYCLE_PEAKS_PREDICTED = "per complete gait cycle (its stance's ground reactions measured or predicted)"
 
 
 def predicted_anywhere(ground_reactions: dict) -> bool:
