@@ -72,14 +72,23 @@ def environment(tree: Path | None) -> dict:
 CWD = tempfile.mkdtemp(prefix="bench-startup-cwd-")
 
 
-def wall(args: list[str], env: dict) -> tuple[float, float]:
-    """(wall s, CPU s: user + system of the process and its children) of ``python ARGS``."""
+def timed(args: list[str], env: dict, cwd=CWD) -> tuple[float, float, str]:
+    """(wall s, CPU s: user + system of the process and its children, stdout) of ``python ARGS`` in ``cwd``; a
+    failing process ends the bench with its output's tail."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = clock.perf_counter()
-    subprocess.run([sys.executable, *args], env=env, check=True, capture_output=True, cwd=CWD)
+    done = subprocess.run([sys.executable, *args], env=env, capture_output=True, text=True, cwd=cwd)
     seconds = clock.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    if done.returncode != 0:
+        sys.stderr.write(done.stdout[-4000:] + done.stderr[-4000:])
+        raise SystemExit(f"failed ({done.returncode}): python {' '.join(args)}")
+    return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), done.stdout
+
+
+def wall(args: list[str], env: dict) -> tuple[float, float]:
+    """(wall s, CPU s) of ``python ARGS`` (:func:`timed`)."""
+    return timed(args, env)[:2]
 
 
 def import_times(args: list[str], env: dict) -> dict[str, float]:

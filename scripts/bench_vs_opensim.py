@@ -45,7 +45,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import shutil
 import statistics
 import subprocess
@@ -53,6 +52,8 @@ import sys
 import tempfile
 import time as clock
 from pathlib import Path
+
+from bench_startup import timed  # scripts/ is first on sys.path when a bench runs
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = (0.5, 2.5)  # s, as tlem demo --time 0.5:2.5
@@ -211,19 +212,6 @@ def opensim_chain(shared: Path, out: Path, start: float, stop: float) -> dict:
 
 # ---------------------------------------------------------------------------------------------------------------
 # the bench
-
-
-def timed(args: list[str], env: dict, cwd: Path) -> tuple[float, float, str]:
-    """(wall s, CPU s: user + system of the process and its children, stdout) of ``python ARGS`` in ``cwd``."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    t0 = clock.perf_counter()
-    done = subprocess.run([sys.executable, *args], env=env, capture_output=True, text=True, cwd=cwd)
-    seconds = clock.perf_counter() - t0
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if done.returncode != 0:
-        sys.stderr.write(done.stdout[-4000:] + done.stderr[-4000:])
-        raise SystemExit(f"failed ({done.returncode}): python {' '.join(args)}")
-    return seconds, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime), done.stdout
 
 
 def main(argv=None):

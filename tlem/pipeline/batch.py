@@ -45,7 +45,6 @@ import csv
 import hashlib
 import json
 import math
-import os
 import time as clock
 import tomllib
 import uuid
@@ -61,7 +60,7 @@ from tlem.errors import TlemError
 from tlem.output import batch as batch_report
 from tlem.output.folders import prepare_output, release_lock
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, DEFAULT_PLOTS, PLOTS
-from tlem.pipeline.cluster import drawn_on, session_client
+from tlem.pipeline.cluster import drawn_on, local_workers, session_client
 from tlem.pipeline.settings import RunSettings
 
 if TYPE_CHECKING:  # the run's modules are imported where a trial runs: the command's own process needs none
@@ -507,7 +506,7 @@ def run_batch(
                 if client is not None
                 else f"the Dask scheduler at {scheduler}"
                 if scheduler is not None
-                else f"a local cluster of {workers or os.cpu_count() or 1} worker processes"
+                else f"a local cluster of {local_workers(workers)} worker processes"
             )
             print(f"{len(pending)} of {len(specs)} trials to run on {where} ...", flush=True)
         with session_client(client, workers, scheduler) as running:

@@ -58,6 +58,11 @@ def drawn_on(client):
     return draw
 
 
+def local_workers(workers: int | None) -> int:
+    """How many worker processes a LocalCluster gets: ``workers``, by default the CPU count."""
+    return workers if workers is not None else max(1, os.cpu_count() or 1)
+
+
 def dask_client(workers: int | None, scheduler: str | None):
     """(client, cluster or None): the scheduler's, or a new LocalCluster's (processes, one thread each)."""
     from distributed import Client, LocalCluster  # on first use: 0.6 s, and a rerun that skips every trial needs none
@@ -78,7 +83,7 @@ def dask_client(workers: int | None, scheduler: str | None):
                 f"{WORKER_TIMEOUT_S:g} s): start one with `dask worker {scheduler}`"
             ) from None
         return client, None
-    n = workers if workers is not None else max(1, os.cpu_count() or 1)
+    n = local_workers(workers)
     if n < 1:
         raise TlemError(f"--workers must be at least 1, got {n}")
 
