@@ -142,7 +142,8 @@ def _rows(k=10, dt=0.01, missing=False):
 
 
 @pytest.mark.parametrize(
-    "case", ["no_units", "unknown_units", "truncated", "rate", "all_missing", "no_markers", "garbage", "empty"]
+    "case",
+    ["no_units", "unknown_units", "truncated", "rate", "all_missing", "no_markers", "garbage", "empty", "inf_frames"],
 )
 def test_broken_trc(tmp_path, case):
     if case == "no_units":
@@ -162,6 +163,8 @@ def test_broken_trc(tmp_path, case):
         )
     elif case == "garbage":
         p = _trc(tmp_path, [[1, 0, "a", "b", "c", 1, 2, 3]])
+    elif case == "inf_frames":  # a count float() reads but int() cannot take (found by test_io_text_fuzz)
+        p = _trc(tmp_path, _rows(), n="inf")
     else:
         p = tmp_path / "x.trc"
         p.write_text("")

@@ -152,7 +152,7 @@ def read_trc(path: str | Path) -> Trial:
         rate = float(info["DataRate"])
         nmark = int(float(info["NumMarkers"]))
         nframes = int(float(info["NumFrames"]))
-    except ValueError:
+    except (ValueError, OverflowError):  # OverflowError: a count of "inf"
         raise TlemError("the TRC header's DataRate/NumFrames/NumMarkers are not numbers", path) from None
     names = [x.strip() for x in split(lines[3])[2:] if x.strip()]
     if nmark <= 0 or not names:
