@@ -241,14 +241,17 @@ def trial_section(name, about, motion, unmeasured, judged, results):
     ]
     if ga.get("grf") == "auto" and ga["source"].startswith("measured (plates) where"):
         counts = {s: sum(v) for s, v in ga["predicted_frames"].items()}
+
+        def off_plate(run):  # the pelvis residual's and the frames-off-the-plates warnings
+            return [w for w in run.summary["warnings"] if "pelvis residual" in w or "plates do not measure" in w]
+
+        left = "; ".join(f"“{w.split(':')[0]}”" for w in off_plate(auto))
         lines += [
             f"`--grf auto` (the default) predicts the right foot in {counts['r']} and the left in "
             f"{counts['l']} of {n} frames (the contact episodes off the plates) and keeps the plates "
             f"elsewhere; its warnings: {len(auto.summary['warnings'])} (plates alone: "
-            f"{len(plates.summary['warnings'])}); residual or off-plate warnings: "
-            f"{sum(('residual' in w or 'plates do not measure' in w) for w in auto.summary['warnings'])} "
-            f"(plates alone: "
-            f"{sum(('residual' in w or 'plates do not measure' in w) for w in plates.summary['warnings'])}).",
+            f"{len(plates.summary['warnings'])}); pelvis residual or off-plate warnings: {len(off_plate(auto))} "
+            f"(plates alone: {len(off_plate(plates))}){': ' + left if left else ''}.",
             "",
         ]
     else:

@@ -189,3 +189,54 @@ def test_unmeasured_runs_cut_by_the_trial_count_whatever_their_length():
     np.testing.assert_array_equal(kept, expected)
     assert not long_runs(np.zeros(7, bool), dt, min_s).any()
     assert long_runs(np.ones(2, bool), dt, min_s).all()  # one run touching both ends
+
+
+def test_a_stance_split_by_a_frame_below_full_strength_still_counts():
+    """A foot's stance off the plates counts by its full-strength frames over the whole contact episode: one frame
+    at 0.996 (the c3d.org trial's right foot at 2.14 s) no longer splits 0.12 s of stance into runs too short to count,
+    while a plate's stance edge (a few full frames before the plate reads) still does not count."""
+    from tlem.stages.ground_prediction import long_runs
+
+    dt, min_s = 0.02, 0.1
+    standing = np.zeros(30, bool)
+    standing[10:14] = standing[15:17] = True  # 4 + 2 frames at full strength, one frame between just below it
+    episode = np.zeros(30, bool)
+    episode[8:19] = True  # the frames with a contact of nonzero strength no plate carries
+    assert not long_runs(standing, dt, min_s).any()  # counted per run of full strength: two runs too short
+    np.testing.assert_array_equal(long_runs(standing, dt, min_s, within=episode), standing)
+    edge = np.zeros(30, bool)
+    edge[24:26] = True  # two full frames before a plate takes the foot at frame 27
+    within = np.zeros(30, bool)
+    within[22:27] = True
+    assert not long_runs(edge, dt, min_s, within=within).any()
+
+
+@pytest.fixture(scope="module")
+def sample03_auto():
+    """The bundled c3d.org Plug-in Gait trial (64 kg), --grf auto: most of its steps miss the plates, and its pelvis
+    loses both ASIS markers from 2.28 s to the end."""
+    sample = Path(str(resources.files("tlem") / "data" / "examples" / "c3dorg-sample03" / "gait-pig.c3d"))
+    return run_gait(sample, mass=64.0, progress=False)
+
+
+def test_the_c3d_org_trials_off_plate_stances_are_predicted_and_its_residuals_judged_where_measured(sample03_auto):
+    """Issue 32's done-when on the c3d.org trial: the right foot's stance off the plates at 2.04-2.20 s is predicted
+    (one frame of it at a strength factor of 0.996 had left it unpredicted, 700 N of body weight on the pelvis's
+    residual), and the pelvis residual is judged on the frames whose motion is measured: its warning ("the measured
+    loads do not carry this body") is gone, a note names the frames where the pelvis has lost its markers (and one
+    filter period before), where the residual reaches thousands of newtons. The contact forces' warning says its
+    peaks lie in those frames."""
+    r = sample03_auto
+    time = r.coordinates.index.to_numpy()
+    predicted = {s: np.asarray(v, bool) for s, v in r.summary["ground_reactions"]["predicted_frames"].items()}
+    stance = (time >= 2.04) & (time <= 2.18)
+    assert predicted["r"][stance].all()
+    assert not any("measured loads do not carry this body" in w for w in r.summary["warnings"])
+    notes = [f for f in r.summary["plausibility"] if f["check"] == "pelvis_residuals"]
+    assert [f["level"] for f in notes] == ["note"]
+    judged, _, unjudged = notes[0]["message"].partition("not judged: up to ")
+    assert float(judged.split("force ")[1].split(" N")[0]) < 64.0 * 9.81  # below body weight where measured
+    assert float(unjudged.split(" N")[0]) > 2 * 64.0 * 9.81 and "2.12-2.82 s" in unjudged
+    assert "pelvis residual" not in " ".join(r.summary["verdict"]["lines"])
+    contact = [w for w in r.summary["warnings"] if w.startswith("joint contact forces above")]
+    assert contact and "(where a segment is not measured)" in contact[0]

@@ -250,6 +250,11 @@ def test_contact_force_thresholds():
     assert "recording's edge" not in found[0].message
     at_end = pl.contact_findings(time, {"hip_r": hip * 4}, MASS, edges=(0.0, 1.0, 0.8))  # 0.25 s: within 0.8 of 1 s
     assert "at 0.25 s (at the recording's edge" in at_end[0].message
+    lost = np.array([False, True, False, False, False])  # the peak's frame (0.25 s) where a segment is not measured
+    assert (
+        "at 0.25 s (where a segment is not measured)"
+        in pl.contact_findings(time, {"hip_r": hip * 4}, MASS, None, lost)[0].message
+    )
     assert [f.level for f in pl.contact_findings(time, {"knee_r": hip * 40}, MASS)] == ["error"]
 
 
@@ -262,6 +267,20 @@ def test_residual_and_sharing_findings():
     assert [f.level for f in pl.residual_findings(n + 30, n, MASS)] == ["note"]
     assert pl.messages(pl.residual_findings(n + 30, n, MASS)) == []
     assert [f.level for f in pl.residual_findings(n + 1.1 * MASS * pl.G, n, MASS)] == ["warning"]
+    # judged where the motion is measured: a gross residual only where a segment lost its markers is named, not judged
+    time, lost = np.arange(4) * 0.1, np.array([False, False, True, True])
+    gross = n.copy()
+    gross[2:] = 3 * MASS * pl.G
+    gross[:2] = 30.0
+    (found,) = pl.residual_findings(gross, n, MASS, time, lost)
+    assert found.level == "note" and "force 30 N" in found.message and "0.20-0.30 s" in found.message
+    assert f"up to {3 * MASS * pl.G:.0f} N" in found.message
+    quiet = gross.copy()
+    quiet[:2] = 10.0  # nothing above the guidance where measured
+    (found,) = pl.residual_findings(quiet, n, MASS, time, lost)
+    assert found.level == "note" and found.message.startswith("pelvis residuals within")
+    assert pl.residual_findings(n + 10.0, n, MASS, time, lost) == []  # nothing larger where unmeasured: nothing said
+    assert [f.level for f in pl.residual_findings(gross, n, MASS, time, np.ones(4, bool))] == ["warning"]
     assert pl.sharing_findings({"solved": 8}, 4, 0) == []
     assert pl.sharing_findings({"solved": 6, "time_budget": 2}, 4, 2)[0].level == "warning"
     assert pl.sharing_findings({"not_finite": 8}, 4, 4)[0].level == "error"

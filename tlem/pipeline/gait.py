@@ -49,6 +49,7 @@ from tlem.pipeline.motion import (
     poorly_measured_frames,
     prepare_motion,
     scale_subject,
+    unmeasured_frames,
 )
 from tlem.pipeline.progress import compiling
 from tlem.pipeline.results import GaitResults, Motion
@@ -115,7 +116,7 @@ def _recording_edges(trial, settings: RunSettings) -> tuple[float, float, float]
     markers = getattr(trial, "markers", None)
     if markers is None or not settings.coordinate_cutoff_hz:
         return None
-    return float(markers.time[0]), float(markers.time[-1]), 1.0 / settings.coordinate_cutoff_hz
+    return float(markers.time[0]), float(markers.time[-1]), settings.coordinate_filter_period_s
 
 
 def _edge_reserves(events, time, edges) -> dict:
@@ -228,7 +229,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
                                                  motion.reactions, motion.mass)
     # with predicted ground reactions the motion's checks (ground reactions, pelvis residuals) are made on the predicted
     # ones, after the load sharing
-    findings = motion_findings(motion) if ground == "plates" else []
+    findings = motion_findings(motion, settings.coordinate_filter_period_s) if ground == "plates" else []
     plausibility.raise_errors(findings, trial.path)
     n = time.size
     dt = float(np.median(np.diff(time)))
@@ -274,8 +275,8 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     check = np.abs(joint_loads.remaining[:, balanced] - shared.reserves).max(axis=1)
     stage("contact_forces", t0, n)
     del paths, joint_loads  # no stage after needs them: a long recording's tables and ranking are made without them
-    edges = _recording_edges(trial, settings)
-    findings += plausibility.contact_findings(time, contact, mass, edges)
+    edges, unmeasured = _recording_edges(trial, settings), unmeasured_frames(motion, settings.coordinate_filter_period_s)
+    findings += plausibility.contact_findings(time, contact, mass, edges, unmeasured)
     plausibility.raise_errors(findings, trial.path)
     warnings += plausibility.messages(findings) + _sharing_warnings(settings, check, moments)
 
@@ -284,7 +285,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     cycles = complete_cycles(trial, ground, time, reactions, poorly_measured_frames(motion))
     results.emg, emg_summary = emg_comparison(trial, mu, params, shared, time, cycles, emg, settings.bounds == "ifdo")
     peaks, stance_peaks, feasible_peaks = _contact_peaks(trial, time, contact, feasible, cycles, weight)
-    verdict = _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary)
+    verdict = _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~unmeasured)
     total = clock.perf_counter() - started + sum(v["seconds"] for v in motion.timing.values())
     summary = {
         "tlem_version": tlem.__version__,
@@ -462,7 +463,8 @@ def _share_with_predicted_ground(motion, idr, reactions, paths, params, ligament
     if measured_where_carried:
         reactions = combined_reactions(reactions, measured, {s_: ~v for s_, v in prediction.enabled.items()})
     idr = dynamics_with(model, idr, reactions)
-    findings = motion_findings(dataclasses.replace(motion, dynamics=idr, reactions=reactions))
+    findings = motion_findings(dataclasses.replace(motion, dynamics=idr, reactions=reactions),
+                               settings.coordinate_filter_period_s)
     root_reserves = shared.reserves[:, :len(ROOT)]
     weak = weak_residual_loads(prediction, shared.contact_forces)
     summary = {
@@ -492,11 +494,11 @@ def _share_with_predicted_ground(motion, idr, reactions, paths, params, ligament
     }
     return idr, reactions, findings, summary
 
-def _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground: dict) -> dict:
+def _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground: dict, measured) -> dict:
     """:func:`tlem.stages.plausibility.verdict` on a run's data: the stance peaks per complete cycle on the plates
     (where the run predicted ground reactions, ``ground["predicted_frames"]``, a cycle whose stance they carried
-    counts too, and the peaks say so), per complete stance where a side has no cycle; the frames each leg needs a
-    reserve in and those the LP flags, the peak pelvis residual force and the frames off the plates."""
+    counts too, and the peaks say so), per complete stance where a side has no cycle; the frames each leg needs a reserve
+    in and those the LP flags, the peak pelvis residual force in the frames ``measured`` (n,) bool, and the frames off the plates."""
     chosen, kind = {}, {}
     predicted = plausibility.predicted_anywhere(ground)
     cycle_kind = plausibility.CYCLE_PEAKS_PREDICTED if predicted else plausibility.CYCLE_PEAKS
@@ -514,7 +516,7 @@ def _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, we
         flags = feasible.side_flags(side)
         infeasible[side] = 0 if flags is None else int(flags.sum())
     vertical = sum((r.force[:, 1] for r in reactions), np.zeros(n)) if reactions else np.zeros(n)
-    residual = float(np.abs(idr.residual_force).max()) / weight if idr.residual_force.size else 0.0
+    residual = float(np.abs(idr.residual_force[measured if measured.any() else slice(None)]).max(initial=0.0)) / weight
     return plausibility.verdict(chosen, n, reserve_frames, infeasible, residual_force_bw=residual,
                                 unsupported_frames=int(np.sum(np.nan_to_num(vertical) < plausibility.UNSUPPORTED_BW * weight)),
                                 peak_kind=kind)

@@ -376,9 +376,24 @@ def poorly_measured_frames(motion: Motion) -> dict:
                                         list(trial.markers.names), used)
 
 
-def motion_findings(motion: Motion) -> list:
+def unmeasured_frames(motion: Motion, filter_period_s: float = 0.0) -> np.ndarray:
+    """(n,) bool: the frames in which the pelvis or a leg segment of either side lacks markers
+    (:func:`poorly_measured_frames`), and those within ``filter_period_s`` (one period of the coordinate filter's
+    cut-off) of one: the zero-lag filter spreads the jump where a segment loses its markers that far, as it does at
+    the recording's ends (:func:`tlem.pipeline.gait._recording_edges`)."""
+    poor = poorly_measured_frames(motion)
+    mask = poor["r"] | poor["l"]
+    if not mask.any() or filter_period_s <= 0.0:
+        return mask
+    lost = motion.time[mask]
+    nearest = np.abs(motion.time[:, None] - lost[None, :]).min(axis=1)
+    return nearest <= filter_period_s + 1e-9
+
+
+def motion_findings(motion: Motion, filter_period_s: float = 0.0) -> list:
     """The plausibility checks (:mod:`tlem.stages.plausibility`) of a prepared motion: inverse kinematics,
-    markers per segment, ground reactions against the body weight, pelvis residuals."""
+    markers per segment, ground reactions against the body weight, pelvis residuals (judged where the motion is
+    measured: :func:`unmeasured_frames` with ``filter_period_s``)."""
     findings = plausibility.ik_findings(motion.ik_rms)
     trial, model = motion.trial, motion.model
     weights = motion.inputs.get("ik_marker_weights") or {}
@@ -392,5 +407,5 @@ def motion_findings(motion: Motion) -> list:
     grf = trial.metadata.get("grf_file")
     findings += [dataclasses.replace(f, path=grf) for f in plausibility.ground_findings(motion.time, vertical, motion.mass)]
     findings += plausibility.residual_findings(motion.dynamics.residual_force, motion.dynamics.residual_moment,
-                                               motion.mass)
+                                               motion.mass, motion.time, unmeasured_frames(motion, filter_period_s))
     return findings

@@ -235,6 +235,12 @@ class RunSettings:
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
+    @property
+    def coordinate_filter_period_s(self) -> float:
+        """s: one period of the coordinate filter's cut-off (0 unfiltered), how far the zero-lag filter's edges reach
+        into the kinematics (and so the accelerations and moments): at the recording's ends, around a marker lost."""
+        return 1.0 / self.coordinate_cutoff_hz if self.coordinate_cutoff_hz else 0.0
+
 
 @dataclass(frozen=True)
 class GaitSettings:

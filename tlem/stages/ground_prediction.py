@@ -229,34 +229,40 @@ def plate_coverage(measured: list[GroundReaction], n: int, threshold_n: float = 
 def unmeasured_stance(motion, min_s: float = MIN_UNMEASURED_S) -> dict:
     """Per side, the frames (n,) bool in which the foot stands on the floor (a contact point at full strength:
     :func:`muscles.contact.strength_factor` 1, near the floor found from the motion and slow) and no plate carries
-    it (:func:`plate_coverage`), in runs of at least ``min_s`` seconds (shorter ones are a plate's stance edges) or
-    cut by the trial's first or last frame (:func:`long_runs`)."""
+    it (:func:`plate_coverage`), in contact episodes (frames with a point of nonzero strength no plate carries, in one
+    run) that hold at least ``min_s`` seconds of them (shorter ones are a plate's stance edges) or are cut by the
+    trial's first or last frame (:func:`long_runs`). Counted over the episode, not in one run of full strength: a
+    frame of the stance at 0.996 (a marker's jitter in the foot's speed) would otherwise split it into runs too short
+    to count (the c3d.org trial's right stance at 2.04-2.20 s)."""
     idr = motion.dynamics
     floor_y, belt = floor_motion(motion.model, idr.q, idr.v)
     points = foot_contact_points(motion.model, floor_y, floor_velocity=belt)
     data = motion.model.pin_model.createData()
     # (n, n_points); a frame's contact data at a time (not the whole trial's ContactFrames, their contact Jacobians among them)
-    full = np.array([points.frame(data, q, v).factors >= 1.0 for q, v in zip(idr.q, idr.v, strict=False)])
+    factors = np.array([points.frame(data, q, v).factors for q, v in zip(idr.q, idr.v, strict=False)])
     side_of_point = np.array([nm.rsplit("_", 1)[1] for nm in points.names])
-    n = full.shape[0]
+    n = factors.shape[0]
     coverage = plate_coverage(motion.reactions, n)
     dt = float(np.median(np.diff(motion.time))) if n > 1 else 1.0
     out = {}
     for side in SIDES:
-        standing = full[:, side_of_point == side].any(axis=1) & ~coverage[side]
-        out[side] = long_runs(standing, dt, min_s)
+        foot = factors[:, side_of_point == side]
+        standing = (foot >= 1.0).any(axis=1) & ~coverage[side]
+        out[side] = long_runs(standing, dt, min_s, within=(foot > 0.0).any(axis=1) & ~coverage[side])
     return out
 
 
-def long_runs(mask, dt: float, min_s: float):
-    """``mask`` (n,) bool with only its runs of at least ``min_s`` seconds kept (``dt``: s per frame), and the runs
-    that touch the first or the last frame whatever their length: the trial (or its ``--time`` window) cuts them,
-    so they last longer than what is seen of them."""
+def long_runs(mask, dt: float, min_s: float, within=None):
+    """``mask`` (n,) bool with only the frames kept that lie in a run of ``within`` (n,) bool (default: ``mask``
+    itself; a frame of ``mask`` always counts as one of ``within``) holding at least ``min_s`` seconds of ``mask``
+    (``dt``: s per frame), or in a run that touches the first or the last frame whatever its length: the trial (or
+    its ``--time`` window) cuts it, so it lasts longer than what is seen of it."""
     mask = np.asarray(mask, bool)
+    within = mask if within is None else np.asarray(within, bool) | mask
     out = np.zeros(mask.shape[0], bool)
-    for a, b in _runs(mask):
-        if (b - a) * dt >= min_s or a == 0 or b == mask.shape[0]:
-            out[a:b] = True
+    for a, b in _runs(within):
+        if mask[a:b].sum() * dt >= min_s or a == 0 or b == mask.shape[0]:
+            out[a:b] = mask[a:b]
     return out
 
 

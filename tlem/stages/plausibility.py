@@ -317,12 +317,25 @@ def ground_findings(time, vertical, mass: float) -> list[Finding]:
     return out
 
 
-def residual_findings(residual_force, residual_moment, mass: float) -> list[Finding]:
-    """Peak pelvis residual forces (n, 3) N and moments (n, 3) N·m against OpenSim's guidance."""
+def residual_findings(residual_force, residual_moment, mass: float, time=None, unmeasured=None) -> list[Finding]:
+    """Peak pelvis residual forces (n, 3) N and moments (n, 3) N·m against OpenSim's guidance, judged on the frames
+    whose motion is measured: ``unmeasured`` (n,) bool (with ``time``, s) marks those a segment lacks markers in, or
+    near one (:func:`tlem.pipeline.motion.unmeasured_frames`); there the residual says how wrong the motion is, not
+    whether the ground reactions carry the body, and the finding only names it."""
     f = np.abs(np.asarray(residual_force, float))
     m = np.abs(np.asarray(residual_moment, float))
     if not (np.isfinite(f).all() and np.isfinite(m).all()):
         return [Finding("warning", "pelvis_residuals", "pelvis residuals are not finite in some frames")]
+    aside = ""
+    if unmeasured is not None and np.any(unmeasured) and not np.all(unmeasured):
+        out = np.asarray(unmeasured, bool)
+        uf, um = float(f[out].max()), float(m[out].max())
+        f, m = f[~out], m[~out]
+        if uf > f.max() or um > m.max():
+            aside = (
+                f"; not judged: up to {uf:.0f} N and {um:.0f} N·m where a segment is not measured or within "
+                f"the coordinate filter's period of such a frame ({_intervals(np.asarray(time), out)})"
+            )
     pf, pm = float(f.max()), float(m.max())
     parts = []
     if pf > RESIDUAL_FORCE_WARN_N:
@@ -330,7 +343,9 @@ def residual_findings(residual_force, residual_moment, mass: float) -> list[Find
     if pm > RESIDUAL_MOMENT_WARN_NM:
         parts.append(f"moment {pm:.0f} N·m (guidance {RESIDUAL_MOMENT_WARN_NM:g} N·m)")
     if not parts:
-        return []
+        return (
+            [Finding("note", "pelvis_residuals", f"pelvis residuals within OpenSim's guidance{aside}")] if aside else []
+        )
     # Above the post-RRA guidance only: a note (summary.json's "plausibility"), since every trial's
     # inverse dynamics exceeds it without RRA. A residual force above body weight is a warning: the
     # measured ground reactions then leave a whole body weight unexplained (a foot off the plates).
@@ -346,7 +361,8 @@ def residual_findings(residual_force, residual_moment, mass: float) -> list[Find
                 "(a foot on ground the plates do not measure, or the body mass)"
                 if gross
                 else ""
-            ),
+            )
+            + aside,
         )
     ]
 
@@ -368,12 +384,13 @@ def sharing_findings(status_counts: dict, frames: int, not_solved: int) -> list[
 
 
 def contact_findings(
-    time, contact: dict, mass: float, edges: tuple[float, float, float] | None = None
+    time, contact: dict, mass: float, edges: tuple[float, float, float] | None = None, unmeasured=None
 ) -> list[Finding]:
     """Joint contact forces (``contact``: name -> (n, 3) N) against the highest loads measured in vivo.
 
     ``edges``: (first, last, width) s of the recording; a peak within ``width`` of its first or last frame is said
-    to lie where the filters' edges make the moments unreliable."""
+    to lie where the filters' edges make the moments unreliable; one in a frame of ``unmeasured`` ((n,) bool,
+    :func:`tlem.pipeline.motion.unmeasured_frames`), where a segment is not measured."""
     weight = mass * G
     out, worst = [], {}
     for name, values in contact.items():
@@ -381,7 +398,8 @@ def contact_findings(
             continue
         bw = np.linalg.norm(values, axis=1) / weight * 100
         if np.isfinite(bw).any():
-            worst[name] = (float(np.nanmax(bw)), float(time[int(np.nanargmax(bw))]))
+            k = int(np.nanargmax(bw))
+            worst[name] = (float(bw[k]), float(time[k]), unmeasured is not None and bool(unmeasured[k]))
     too_high = {k: v for k, v in worst.items() if v[0] > CONTACT_WARN_BW}
     if not too_high:
         return out
@@ -392,6 +410,7 @@ def contact_findings(
     text = ", ".join(
         f"{k} {v[0]:.3g} %BW at {v[1]:.2f} s"
         + (" (at the recording's edge, where the filters' edges make the moments unreliable)" if at_edge(v[1]) else "")
+        + (" (where a segment is not measured)" if v[2] and not at_edge(v[1]) else "")
         for k, v in sorted(too_high.items())
     )
     if max(v[0] for v in too_high.values()) > CONTACT_ERROR_BW:
