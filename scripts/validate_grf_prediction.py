@@ -216,6 +216,28 @@ def motion_cop_check(motion, unmeasured):
     return len(motion_d), int(np.sum(np.array(motion_d) > 0)), max(motion_d), max(plates_d), rms
 
 
+def cycle_words(auto, plates) -> str:
+    """Which of the trial's complete gait cycles (its events) each run judges: the auto run's peaks per cycle count
+    a stance the plates or the contacts carried; a cycle over frames a segment lacks markers in counts in neither."""
+
+    def judged(run, side):
+        return sum(bool(c.get("stance_on_plates")) for c in run.summary["trial"]["cycles"].get(side, []))
+
+    parts = []
+    for side, name in (("r", "right"), ("l", "left")):
+        cycles = auto.summary["trial"]["cycles"].get(side, [])
+        spans = ", ".join(
+            f"{c['start_s']:.2f}–{c['end_s']:.2f} s{'' if c.get('stance_on_plates') else ' (not judged)'}"
+            for c in cycles
+        )
+        parts.append(f"{name} {spans or 'none'}: {judged(auto, side)} judged (plates alone: {judged(plates, side)})")
+    return (
+        "Complete cycles (the trial's events): "
+        + "; ".join(parts)
+        + ". A cycle is not judged when its stance has no reactions in some frames or a segment lacks markers in it."
+    )
+
+
 def _f(x, digits=2):
     return "–" if x is None or not np.isfinite(x) else f"{x:.{digits}f}"
 
@@ -251,7 +273,7 @@ def trial_section(name, about, motion, unmeasured, judged, results):
             f"{counts['l']} of {n} frames (the contact episodes off the plates) and keeps the plates "
             f"elsewhere; its warnings: {len(auto.summary['warnings'])} (plates alone: "
             f"{len(plates.summary['warnings'])}); pelvis residual or off-plate warnings: {len(off_plate(auto))} "
-            f"(plates alone: {len(off_plate(plates))}){': ' + left if left else ''}.",
+            f"(plates alone: {len(off_plate(plates))}){': ' + left if left else ''}. {cycle_words(auto, plates)}",
             "",
         ]
     else:
