@@ -175,14 +175,58 @@ def newton_check(motion, unmeasured):
     return out
 
 
-def motion_cop_check(motion, unmeasured):
+# The arms as point masses (arm swing check): Dumas, Cheze & Verriest 2007, J Biomech 40:543-553, Table 2 (men): mass
+# fractions of the upper arm 2.4 %, forearm 1.7 %, hand 0.6 % of body mass; centres of mass 45 % and 42 % of the
+# segment from the shoulder and the elbow. Approximations of this check (not of a model): the shoulder centre 5 cm
+# below the acromion marker along the trunk, the hand's centre 6 cm beyond the wrist's (the page prints the
+# result's sensitivity to the segments' centres of mass: arm_swing_words).
+ARM_SEGMENTS = ((0.024, 0.45), (0.017, 0.42), (0.006, None))
+ARM_MARKERS = {
+    "r": ("R.Acromium", "R.Elbow", "R.Wrist.Med", "R.Wrist.Lat"),
+    "l": ("L.Acromium", "L.Elbow", "L.Wrist.Med", "L.Wrist.Lat"),
+}  # OpenSim's subject01 names
+HAT_JOINT = "lumbar_rotation"  # the joint whose child body is the head-arms-trunk
+
+
+def arm_swing_wrench(motion, centres=(0.45, 0.42)):
+    """(n, 3) force N and (n, 3) moment N·m about the world origin: what the arms' own swing, measured by their
+    markers, adds to the wrench the motion asks of the ground, beyond the rigid head-arms-trunk's arms (each arm
+    segment a point mass fixed in the trunk at its mean place there). None without the arm markers."""
+    markers, pm, idr = motion.trial.markers, motion.model.pin_model, motion.dynamics
+    names = list(markers.names)
+    if any(n not in names for side in ARM_MARKERS.values() for n in side) or markers.time.size != motion.time.size:
+        return None
+    at = {n: markers.positions[:, names.index(n)] for side in ARM_MARKERS.values() for n in side}
+    mass, dt, g = motion.mass, 1.0 / markers.rate, pm.gravity.linear
+    data, hat = pm.createData(), []
+    for q in idr.q:
+        pin.forwardKinematics(pm, data, q)
+        hat.append(data.oMi[pm.getJointId(HAT_JOINT)].copy())
+    force, moment = np.zeros((len(hat), 3)), np.zeros((len(hat), 3))
+    for acromion, elbow, medial, lateral in ARM_MARKERS.values():
+        up = np.array([h.rotation[:, 1] for h in hat])  # the trunk's long axis
+        shoulder, el, wrist = at[acromion] - 0.05 * up, at[elbow], 0.5 * (at[medial] + at[lateral])
+        fore = wrist - el
+        hand = wrist + 0.06 * fore / np.linalg.norm(fore, axis=1, keepdims=True)
+        centres_ = (shoulder + centres[0] * (el - shoulder), el + centres[1] * fore, hand)
+        for (share, _), p in zip(ARM_SEGMENTS, centres_, strict=True):
+            local = np.mean([h.actInv(x) for h, x in zip(hat, p, strict=True)], axis=0)
+            rigid = np.array([h.act(local) for h in hat])
+            a_p, a_r = (np.gradient(np.gradient(x, dt, axis=0), dt, axis=0) for x in (p, rigid))
+            force += share * mass * (a_p - a_r)
+            moment += share * mass * (np.cross(p, a_p - g) - np.cross(rigid, a_r - g))
+    return force, moment
+
+
+def motion_cop_check(motion, unmeasured, extra=None):
     """Single stance on a plate: the centre of pressure the motion asks for (the wrench its pelvis equations need
     from outside, RNEA without external loads, on the floor found from the motion) and the plates', against the
     outline (convex hull, floor plane) of the stance foot's contact points with strength. Returns (frames, frames
     the motion's lies outside, its largest distance outside cm, the plates' largest, cm; negative: inside; per side
     ("r", "l") the RMS distance, cm, between the motion's centre of pressure and the plates'). In single stance a
     prediction's wrench is the motion's up to the pelvis reserves, so its centre of pressure can come no closer to
-    the plates' than the motion's own does, except where the contact points' outline clips it."""
+    the plates' than the motion's own does, except where the contact points' outline clips it. ``extra``: (force,
+    moment) per frame added to the motion's wrench (:func:`arm_swing_wrench`)."""
     pm, idr = motion.model.pin_model, motion.dynamics
     data = pm.createData()
     floor_y, belt = floor_motion(motion.model, idr.q, idr.v)
@@ -204,6 +248,8 @@ def motion_cop_check(motion, unmeasured):
             root = data.oMi[1]
             force = root.rotation @ tau[:3]
             moment = root.rotation @ tau[3:6] + np.cross(root.translation, force)  # about the world origin
+            if extra is not None:
+                force, moment = force + extra[0][k], moment + extra[1][k]
             cop = np.array([(moment[2] + floor_y * force[0]) / force[1], (floor_y * force[2] - moment[0]) / force[1]])
             motion_d.append(float(np.max(hull.equations[:, :2] @ cop + hull.equations[:, 2])) * 100)
             plates_d.append(float(np.max(hull.equations[:, :2] @ gr.cop[k, [0, 2]] + hull.equations[:, 2])) * 100)
@@ -235,6 +281,23 @@ def cycle_words(auto, plates) -> str:
         "Complete cycles (the trial's events): "
         + "; ".join(parts)
         + ". A cycle is not judged when its stance has no reactions in some frames or a segment lacks markers in it."
+    )
+
+
+def arm_swing_words(motion, unmeasured, apart) -> str:
+    """The motion's centre of pressure again with the arms' swing from their markers (:func:`arm_swing_wrench`): how
+    much of its distance from the plates' the rigid head-arms-trunk explains; empty without arm markers."""
+    runs = {c: arm_swing_wrench(motion, c) for c in ((0.45, 0.42), (0.35, 0.32), (0.55, 0.52))}
+    if runs[(0.45, 0.42)] is None:
+        return ""
+    rms = {c: motion_cop_check(motion, unmeasured, w)[4] for c, w in runs.items()}
+    spread = max(abs(rms[c][s] - rms[(0.45, 0.42)][s]) for c in rms for s in "rl")
+    return (
+        f" With the arms' swing measured by their markers instead of arms fixed in the head-arms-trunk (each arm "
+        f"segment a point mass, Dumas et al. 2007's masses; `arm_swing_wrench`): right {_f(rms[(0.45, 0.42)]['r'], 2)}, "
+        f"left {_f(rms[(0.45, 0.42)]['l'], 2)} cm (rigid: {_f(apart['r'], 2)}, {_f(apart['l'], 2)}; the segments' "
+        f"centres of mass 10 % of their length nearer or farther change these by at most {spread:.2f} cm): the rigid "
+        "trunk's arms are not what keeps the motion's centre of pressure from the plates'."
     )
 
 
@@ -296,7 +359,8 @@ def trial_section(name, about, motion, unmeasured, judged, results):
         "negative: inside). Where it is outside, the pelvis needs a reserve. Its RMS distance from the plates' "
         f"centre of pressure: right {_f(apart['r'], 1)}, left {_f(apart['l'], 1)} cm; in single stance a "
         "prediction's wrench is the motion's up to the pelvis reserves, so its centre of pressure comes no closer "
-        "to the plates' than this, except where the contact points' outline clips the motion's.",
+        "to the plates' than this, except where the contact points' outline clips the motion's."
+        + arm_swing_words(motion, unmeasured, apart),
         "",
         "Predicted (plates ignored) against measured, per measured stance, judged frames:",
         "",

@@ -55,3 +55,42 @@ def test_the_shared_opening_makes_the_folder(tmp_path, monkeypatch):
         lambda p: p.add_argument("--step", type=float, default=15.0),
     )
     assert args.out == tmp_path / "a" / "b" and args.out.is_dir() and args.step == 3.0
+
+
+def test_the_arm_swing_check_adds_nothing_for_arms_fixed_in_the_trunk():
+    """docs/validation/grf_prediction.md's arm swing check (scripts/validate_grf_prediction.py, arm_swing_wrench):
+    arm markers moved with the head-arms-trunk as one rigid body add no force or moment to the motion's wrench (the
+    rigid model's arms are those arms), while subject01's measured ones do, by no more than its arms' weight."""
+    import dataclasses
+
+    import numpy as np
+    import pinocchio as pin
+
+    from tlem.io.trial import Markers
+    from tlem.pipeline.motion import prepare_motion
+
+    spec = importlib.util.spec_from_file_location("validate_grf_prediction", SCRIPTS / "validate_grf_prediction.py")
+    page = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(page)
+    s01 = Path(__file__).resolve().parents[1] / "tlem" / "data" / "examples" / "opensim-subject01"
+    motion = prepare_motion(
+        trial_path=s01 / "subject01_walk1.trc", static=s01 / "subject01_static.trc", mass=72.6, height=1.80,
+        ground="plates",
+    )  # fmt: skip
+    force, moment = page.arm_swing_wrench(motion)
+    assert 1.0 < np.sqrt(np.mean(force**2)) < 0.1 * 72.6 * 9.81 and np.isfinite(moment).all()
+    pm, markers = motion.model.pin_model, motion.trial.markers
+    data, positions = pm.createData(), markers.positions.copy()
+    names = list(markers.names)
+    arm = [names.index(n) for side in page.ARM_MARKERS.values() for n in side]
+    pin.forwardKinematics(pm, data, motion.dynamics.q[0])
+    first = data.oMi[pm.getJointId(page.HAT_JOINT)].copy()
+    local = [first.actInv(positions[0, j]) for j in arm]
+    for k, q in enumerate(motion.dynamics.q):
+        pin.forwardKinematics(pm, data, q)
+        hat = data.oMi[pm.getJointId(page.HAT_JOINT)]
+        positions[k, arm] = [hat.act(x) for x in local]
+    rigid_trial = dataclasses.replace(motion.trial, markers=Markers(markers.names, markers.time, positions))
+    force, moment = page.arm_swing_wrench(dataclasses.replace(motion, trial=rigid_trial))
+    np.testing.assert_allclose(force, 0.0, atol=1e-6)
+    np.testing.assert_allclose(moment, 0.0, atol=1e-6)
