@@ -275,8 +275,8 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     check = np.abs(joint_loads.remaining[:, balanced] - shared.reserves).max(axis=1)
     stage("contact_forces", t0, n)
     del paths, joint_loads  # no stage after needs them: a long recording's tables and ranking are made without them
-    edges, unmeasured = _recording_edges(trial, settings), unmeasured_frames(motion, settings.coordinate_filter_period_s)
-    findings += plausibility.contact_findings(time, contact, mass, edges, unmeasured)
+    edges, lost = _recording_edges(trial, settings), unmeasured_frames(motion, settings.coordinate_filter_period_s)
+    findings += plausibility.contact_findings(time, contact, mass, edges, lost)  # lost: the motion not measured
     plausibility.raise_errors(findings, trial.path)
     warnings += plausibility.messages(findings) + _sharing_warnings(settings, check, moments)
 
@@ -285,7 +285,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     cycles = complete_cycles(trial, ground, time, reactions, poorly_measured_frames(motion))
     results.emg, emg_summary = emg_comparison(trial, mu, params, shared, time, cycles, emg, settings.bounds == "ifdo")
     peaks, stance_peaks, feasible_peaks = _contact_peaks(trial, time, contact, feasible, cycles, weight)
-    verdict = _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~unmeasured)
+    verdict = _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~lost)
     total = clock.perf_counter() - started + sum(v["seconds"] for v in motion.timing.values())
     summary = {
         "tlem_version": tlem.__version__,
