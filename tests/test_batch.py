@@ -624,3 +624,22 @@ def test_a_cluster_whose_fork_server_fails_starts_spawned_workers(monkeypatch):
         client.close()
         cluster.close()
     assert methods == ["forkserver", "spawn"]
+
+
+def test_the_report_says_which_cohort_plots_were_drawn(tmp_path, capsys):
+    """The last lines name the cohort's figures, or say there are none (a session without a complete gait cycle
+    draws none; it had said "mean ± SD plots" in every case)."""
+    import pandas as pd
+
+    from tlem.output.batch import REPORT_COLUMNS, print_report
+
+    row = {"trial": "t1", "subject": "s1", "status": "done", "seconds": 1.0, "warnings": 0, "warning_messages": "",
+           "verdict": "", "error": "", "folder": str(tmp_path / "t1"), "input_hash": "x"}  # fmt: skip
+    report = pd.DataFrame([row], columns=list(REPORT_COLUMNS))
+    (tmp_path / "cohort").mkdir()
+    (tmp_path / "cohort" / "cycles.csv").write_text("trial\n")
+    print_report(report, tmp_path, 1.0)
+    assert "cohort/ (cycles.csv; no plots: no complete gait cycle in it)" in capsys.readouterr().out
+    (tmp_path / "cohort" / "session.png").write_bytes(b"png")
+    print_report(report, tmp_path, 1.0)
+    assert "cohort/ (cycles.csv; mean ± SD plots session.png)" in capsys.readouterr().out

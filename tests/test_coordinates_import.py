@@ -121,6 +121,11 @@ def test_opensim_reference_coordinates_give_tlems_own_knee_and_hip():
     own = prepare_motion(trial, static=static, mass=72.6, height=1.80)
     assert given.time[0] == pytest.approx(0.5) and given.time[-1] == pytest.approx(2.5, abs=1e-6)
     assert any("analysed only 0.50–2.50" in w for w in given.warnings)
+    # a --time window inside the span both exist in is analysed as asked: nothing to warn of
+    window = prepare_motion(trial, static=static, mass=72.6, height=1.80, coordinates=REFERENCE, time_range=(0.6, 1.6))
+    assert not any("where both exist" in w for w in window.warnings)
+    wider = prepare_motion(trial, static=static, mass=72.6, height=1.80, coordinates=REFERENCE, time_range=(0.6, 3.0))
+    assert any("analysed only 0.60–2.50" in w for w in wider.warnings)
     names = list(given.model.coordinate_names)
     for side in "rl":
         for c, rms_max, offset_max in (

@@ -60,6 +60,20 @@ def test_plots_and_emg_files_are_written(ist_run):
         assert (out / name).stat().st_size > 20_000, name
     header = (out / "emg.sto").read_text().split("endheader")[0]
     assert "measured" in header and "modelled" in header and "thesis ch. 5.2" in header
+    # summary.json lists every figure drawn, emg.png among them (it had been listed before it was drawn)
+    assert "emg.png" in json.loads((out / "summary.json").read_text())["plots"]["files"]
+
+
+def test_the_summary_plots_are_the_two_they_say(ist_run, tmp_path):
+    """--plots summary draws angles_moments.png and contact_forces.png only (plotting.PLOTS), an EMG run's emg.png
+    not among them; its emg.sto is written in every case."""
+    from tlem.output.gait import write_results
+
+    results, _ = ist_run
+    out = write_results(results, tmp_path / "summary", plots="summary")
+    assert sorted(p.name for p in out.glob("*.png")) == ["angles_moments.png", "contact_forces.png"]
+    assert json.loads((out / "summary.json").read_text())["plots"]["files"] == sorted(p.name for p in out.glob("*.png"))
+    assert (out / "emg.sto").is_file()
 
 
 def test_emg_channels_of_the_ist_trial_are_mapped_and_compared(ist_run):

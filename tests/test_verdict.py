@@ -115,3 +115,50 @@ def test_the_plots_and_the_terminal_carry_it(capsys, tmp_path):
     hip_line = next(line for line in lines if "peak hip_r" in line)
     assert "not physiological" in hip_line and "per complete gait cycle on the plates" in hip_line
     assert "not physiological" not in next(line for line in lines if "peak knee_r" in line)
+
+
+def test_the_view_hint_can_be_pasted_as_it_is(capsys, tmp_path):
+    """The last line's hint quotes a results folder with spaces (``tlem view 'my trials/run 1'``), so that it works
+    pasted into a shell, as the README says the hints do."""
+    import shlex
+
+    from tlem.commands.run import print_summary
+
+    summary = {
+        "timing": {"total": {"seconds": 1.0, "frames": 100, "frames_per_second": 100.0}},
+        "trial": {"frames": 100, "start_s": 0.0, "end_s": 1.0},
+        "settings": {"criterion": "energy", "bounds": "ifdo"},
+        "inputs": {"mass_kg": 70.0, "mass": {"source": "given"}},
+        "reserves": {"frames_with_reserve_over_1Nm": 0},
+        "equilibrium_check_max_Nm": 1e-7,
+        "warnings": [],
+        "verdict": _verdict(_peaks()),
+        "peak_contact_force_bw": _peaks(),
+        "peak_contact_force_bw_per_stance": {},
+    }
+    out = tmp_path / "my trials" / "Søren's run 1"
+    print_summary(_Results(summary), out)
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert shlex.split(last.split("look at it with: ", 1)[1])[1:] == ["view", str(out)]
+
+
+def test_a_stance_the_time_window_cuts_is_not_complete():
+    """subject01's left stance runs 1.25-2.02 s: in a run of 0.6-1.6 s it is cut by the window, so the verdict may not
+    judge it as a complete stance (it had: 293 %BW of its first half, "no sign", where the whole stance gives 419 %BW,
+    "NOT physiological: left hip"). A stance inside the window stays complete."""
+    from importlib import resources
+    from pathlib import Path
+
+    from tlem.pipeline.gait import run_gait
+
+    s01 = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
+    r = run_gait(
+        s01 / "subject01_walk1.trc", static=s01 / "subject01_static.trc", mass=72.6, height=1.80,
+        time_range=(0.6, 1.6), progress=False,
+    )  # fmt: skip
+    stances = (
+        r.summary["peak_contact_force_bw_per_stance"]["hip_l"] + r.summary["peak_contact_force_bw_per_stance"]["hip_r"]
+    )
+    assert any(s["end_s"] > 1.6 for s in stances) and any(s["complete"] for s in stances)
+    for s in stances:
+        assert s["complete"] == (s["start_s"] >= 0.6 - 0.01 and s["end_s"] <= 1.6 + 0.01), s

@@ -72,7 +72,7 @@ def add_plots_option(parser, default: str = DEFAULT_PLOTS, about: str = "") -> N
         choices=tuple(PLOTS),
         default=default,
         help=f"which figures to draw: {words['all']}, {words['summary']} (angles_moments.png and contact_forces.png, "
-        f"a third of the drawing) or {words['none']}; the tables, summary.json and the viewer file are "
+        f"about a quarter of the drawing) or {words['none']}; the tables, summary.json and the viewer file are "
         f"written in every case{about}",
     )
 

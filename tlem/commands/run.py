@@ -5,6 +5,7 @@ from __future__ import annotations
 # Stage, model and output modules are imported inside run(): the command line builds every command's
 # parser at start, and that should not load pinocchio, numba or matplotlib (`tlem --help`).
 import argparse
+import shlex
 import time
 from pathlib import Path
 
@@ -257,7 +258,7 @@ def print_summary(results, out: Path, wall_s: float | None = None, plots: str | 
     print(f"  ({in_vivo_words()})")
     if plots is not None:
         print(f"  plots: {plots} ({PLOTS[plots]}; --plots all|summary|none, summary.json 'plots')")
-    print(f"wrote {out}/ — look at it with: {invoked_as()} view {out}")
+    print(f"wrote {out}/ — look at it with: {shlex.join([invoked_as(), 'view', str(out)])}")  # pasted as it is
 
 
 def run(args) -> int:

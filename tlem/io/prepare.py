@@ -179,7 +179,11 @@ def _model_rotation(trial: Trial, vertical, settings: dict, warnings: list) -> n
     elif markers is not None:
         up = frames.vertical_from_markers(markers)
         settings["vertical"] = {"axis": up.tolist(), "source": "markers (tallest extent per frame)"}
-        warnings.append("vertical guessed from the marker spread; declare it (--vertical) to be sure")
+        # only tlem inspect declares it (--vertical); a run's words must not point to an option it does not have
+        warnings.append(
+            "vertical guessed from the markers' spread (no force plates to take it from): check the posture with "
+            "`tlem view`"
+        )
     else:
         raise TlemError("nothing to prepare: no markers and no force plates", trial.path)
     xdir, how = frames.heading(markers, up)

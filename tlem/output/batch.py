@@ -131,6 +131,9 @@ def print_report(report: pd.DataFrame, out: Path, seconds: float, plots: str = D
         f"tlem batch: {len(report)} trials in {seconds:.1f} s: "
         + ", ".join(f"{counts.get(s, 0)} {s}" for s in ("done", "skipped", "failed"))
     )
-    print(f"wrote {out}/{REPORT} and {out}/cohort/ (cycles.csv, mean ± SD plots)")
+    cohort = out / "cohort"
+    figures = sorted(p.name for p in cohort.glob("*.png")) if cohort.is_dir() else []
+    drawn = f"mean ± SD plots {', '.join(figures)}" if figures else "no plots: no complete gait cycle in it"
+    print(f"wrote {out}/{REPORT} and {out}/cohort/ (cycles.csv; {drawn})")
     default = ", tlem batch's default: --plots summary or all draws them" if plots == DEFAULT_BATCH_PLOTS else ""
     print(f"each trial's figures: {PLOTS[plots]} (--plots {plots}{default})")

@@ -17,8 +17,8 @@ from tlem.output.gait_plots import verdict_line
 from tlem.output.plotting import pyplot
 
 
-def write_emg(results, folder: Path) -> None:
-    """``emg.sto`` and ``emg.png`` in ``folder`` (nothing when the run has no mapped EMG)."""
+def write_emg(results, folder: Path, draw: bool = True) -> None:
+    """``emg.sto`` and (``draw``) ``emg.png`` in ``folder`` (nothing when the run has no mapped EMG)."""
     comparison = results.emg
     if comparison is None:
         return
@@ -44,7 +44,8 @@ def write_emg(results, folder: Path) -> None:
             "mapping": "; ".join(f"{c.channel}={c.muscle} ({c.source}: {c.meaning})" for c in comparison.channels),
         },
     )
-    plot_emg(results, folder / "emg.png")
+    if draw:
+        plot_emg(results, folder / "emg.png")
 
 
 def _cycle(results, side):

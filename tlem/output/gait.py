@@ -43,10 +43,11 @@ def write_results(results: GaitResults, out: Path, plots: str = DEFAULT_PLOTS) -
         # a sixth of the writing's CPU: docs/performance.md); the same files where that cannot be, written here after
         with drawn_aside(lambda: _write_tables(results, tmp), draws=False):
             _draw(results, tmp, plots)
+        # emg.sto, and emg.png with every plot, when EMG channels map to muscles (tlem.output.emg)
+        write_emg(results, tmp, draw=plots == "all")
         drawn = {"choice": plots, "means": PLOTS[plots], "files": sorted(p.name for p in tmp.glob("*.png"))}
         # with the run's muscle_ranking (tlem.pipeline.cycle_views), drawn or not
         write_json(tmp / "summary.json", {**results.summary, "plots": drawn})
-        write_emg(results, tmp)  # emg.sto, emg.png when EMG channels map to muscles (tlem.output.emg)
     return out
 
 

@@ -14,7 +14,7 @@ from contextlib import contextmanager
 #: the tables, summary.json and the viewer file are written in every case, and summary.json's ``plots`` says which
 #: figures were drawn (tlem.output.gait.write_results)
 PLOTS = {
-    "all": "every plot of tlem.output.gait_plots",
+    "all": "every plot of tlem.output.gait_plots, and emg.png where EMG channels map to muscles",
     "summary": "angles_moments.png and contact_forces.png only",
     "none": "no plots",
 }

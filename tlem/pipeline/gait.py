@@ -32,9 +32,8 @@ import tlem
 from muscles.activation_dynamics import ActivationDynamics
 from muscles.hill import N_PER_CM2
 from muscles.sharing import LoadSharing, SharingSettings
-from tlem.analyses.in_vivo_loads import REFERENCE_JOINTS
 from tlem.errors import TlemError
-from tlem.io.trial import Trial, cycles_inside
+from tlem.io.trial import Trial
 from tlem.model.ligament_set import TlemLigaments, build_ligament_model
 from tlem.model.strength import strength_report, with_strength
 from tlem.pipeline import gait_summary
@@ -42,6 +41,7 @@ from tlem.pipeline.arguments import check_run_arguments
 from tlem.pipeline.complete_cycles import complete_cycles
 from tlem.pipeline.cycle_views import add_cycle_views
 from tlem.pipeline.emg import emg_comparison
+from tlem.pipeline.judged_peaks import contact_peaks, run_verdict
 from tlem.pipeline.motion import (
     _stage_timer,
     _ticker,
@@ -284,8 +284,8 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     weight = mass * G
     cycles = complete_cycles(trial, ground, time, reactions, poorly_measured_frames(motion))
     results.emg, emg_summary = emg_comparison(trial, mu, params, shared, time, cycles, emg, settings.bounds == "ifdo")
-    peaks, stance_peaks, feasible_peaks = _contact_peaks(trial, time, contact, feasible, cycles, weight)
-    verdict = _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~lost)
+    peaks, stance_peaks, feasible_peaks = contact_peaks(trial, time, contact, feasible, cycles, weight)
+    verdict = run_verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~lost)
     total = clock.perf_counter() - started + sum(v["seconds"] for v in motion.timing.values())
     summary = {
         "tlem_version": tlem.__version__,
@@ -493,64 +493,6 @@ def _share_with_predicted_ground(motion, idr, reactions, paths, params, ligament
            if measured_where_carried else {}),
     }
     return idr, reactions, findings, summary
-
-def _verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground: dict, measured) -> dict:
-    """:func:`tlem.stages.plausibility.verdict` on a run's data: the stance peaks per complete cycle on the plates
-    (where the run predicted ground reactions, ``ground["predicted_frames"]``, a cycle whose stance they carried
-    counts too, and the peaks say so), per complete stance where a side has no cycle; the frames each leg needs a reserve
-    in and those the LP flags, the peak pelvis residual force in the frames ``measured`` (n,) bool, and the frames off the plates."""
-    chosen, kind = {}, {}
-    predicted = plausibility.predicted_anywhere(ground)
-    cycle_kind = plausibility.CYCLE_PEAKS_PREDICTED if predicted else plausibility.CYCLE_PEAKS
-    for key, per_cycle in peaks.items():
-        if per_cycle:
-            chosen[key], kind[key] = per_cycle, cycle_kind
-        else:
-            chosen[key] = [x["peak_bw"] for x in stance_peaks.get(key, []) if x["complete"]]
-            kind[key] = "per complete stance; no complete cycle"
-    reserves = np.abs(np.asarray(shared.reserves, float))
-    reserve_frames, infeasible = {}, {}
-    for side in "rl":
-        columns = [j for j, c in enumerate(settings.balanced) if c.endswith(f"_{side}")]
-        reserve_frames[side] = int((reserves[:, columns] > settings.reserve_report_nm).any(axis=1).sum()) if columns else 0
-        flags = feasible.side_flags(side)
-        infeasible[side] = 0 if flags is None else int(flags.sum())
-    vertical = sum((r.force[:, 1] for r in reactions), np.zeros(n)) if reactions else np.zeros(n)
-    residual = float(np.abs(idr.residual_force[measured if measured.any() else slice(None)]).max(initial=0.0)) / weight
-    return plausibility.verdict(chosen, n, reserve_frames, infeasible, residual_force_bw=residual,
-                                unsupported_frames=int(np.sum(np.nan_to_num(vertical) < plausibility.UNSUPPORTED_BW * weight)),
-                                peak_kind=kind)
-
-
-def _contact_peaks(trial, time, contact, feasible, cycles, weight):
-    """Per joint with in vivo references and side (``"hip_r"``): the contact-force peaks (%BW) per complete gait
-    cycle on the plates, the same without the frames flagged infeasible (None where all are), and per stance."""
-    n = len(time)
-    peaks, stance_peaks, feasible_peaks = {}, {}, {}
-    for joint in REFERENCE_JOINTS:
-        for s in "rl":
-            magnitude = np.linalg.norm(contact[f"{joint}_{s}"], axis=1) / weight * 100
-            flagged = feasible.side_flags(s)
-            flagged = np.zeros(n, bool) if flagged is None else flagged
-            per_cycle, per_cycle_feasible = [], []
-            # a cycle's peak only where the plates measured its stance (not for marker-detected cycles)
-            for c in cycles_inside(cycles[s], time[0], time[-1]):
-                inside = (time >= c.start) & (time <= c.end)
-                if inside.any():
-                    per_cycle.append(float(magnitude[inside].max()))
-                    kept = inside & ~flagged  # the same cycle without the frames flagged infeasible (None: all flagged)
-                    per_cycle_feasible.append(float(magnitude[kept].max()) if kept.any() else None)
-            peaks[f"{joint}_{s}"] = per_cycle
-            feasible_peaks[f"{joint}_{s}"] = per_cycle_feasible
-            per_stance = []
-            for st in trial.stances:
-                inside = (time >= st.start) & (time <= st.end)
-                if st.side == {"r": "right", "l": "left"}[s] and inside.any():
-                    per_stance.append({"start_s": st.start, "end_s": st.end, "complete": st.start_observed and st.end_observed,
-                                       "peak_bw": float(magnitude[inside].max())})
-            stance_peaks[f"{joint}_{s}"] = per_stance
-    return peaks, stance_peaks, feasible_peaks
-
 
 def _tables(model, mu, time, idr, shared, contact, settings, mass, ligaments, feasible) -> GaitResults:
     """The run's tables (pandas, indexed by time s): coordinates (deg, m), moments, muscle forces, activations, neural

@@ -184,14 +184,15 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
     model, scaled, scaling_report, time, values = kin.model, kin.scaled, kin.scaling_report, kin.time, kin.values
     kinematics_source, ik_rms, ik_weights, absent, time_range = (kin.source, kin.ik_rms, kin.ik_weights, kin.absent,
                                                                  kin.time_range)
+    span = trial.markers.time if trial.markers is not None and trial.markers.time.size else time  # the trial's frames
     if time_range is not None and coordinates is not None:  # IK solved only the frames of time_range (+ margin)
         keep = (time >= time_range[0] - margin) & (time <= time_range[1] + margin)
         time, values = time[keep], values[keep]
     keep = None if time_range is None else (time >= time_range[0]) & (time <= time_range[1])
     if (time.size if keep is None else int(keep.sum())) < 10:
         count = time.size if keep is None else int(keep.sum())
-        where = "" if time_range is None else (f" in {time_range[0]:g}–{time_range[1]:g} s (the frames run "
-                                               f"{time[0]:.3f}–{time[-1]:.3f} s)")
+        where = "" if time_range is None else (f" in {time_range[0]:g}–{time_range[1]:g} s (the trial's frames run "
+                                               f"{span[0]:.3f}–{span[-1]:.3f} s)")
         raise TlemError(f"only {count} frames to analyse{where}; the run needs at least 10", trial_path)
     stage("inverse_kinematics", t0, time.size)  # the frames fitted (or imported), margins included
 
@@ -252,11 +253,13 @@ def _given_coordinates(coordinates, coordinates_model, trial, mass, height, sett
     if feet:  # only the span covered by both the coordinates and the ground reactions
         lo, hi = max(time[0], min(t[0] for t in feet)), min(time[-1], max(t[-1] for t in feet))
         keep = (time >= lo - 1e-9) & (time <= hi + 1e-9)
-        if not keep.all():
+        # said only where it cuts the frames asked for (the whole file, or the --time window)
+        asked = (time[0], time[-1]) if time_range is None else (max(time[0], time_range[0]), min(time[-1], time_range[1]))
+        if asked[0] < lo - 1e-9 or asked[1] > hi + 1e-9:
             warnings.append(f"coordinates {time[0]:.2f}–{time[-1]:.2f} s, ground reactions "
                             f"{min(t[0] for t in feet):.2f}–{max(t[-1] for t in feet):.2f} s: analysed only "
-                            f"{lo:.2f}–{hi:.2f}, where both exist")
-            time, values = time[keep], values[keep]
+                            f"{max(lo, asked[0]):.2f}–{min(hi, asked[1]):.2f}, where both exist")
+        time, values = time[keep], values[keep]
     return _Kinematics(model, time, values, kinematics_source, time_range=time_range)
 
 
