@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import textwrap
 from dataclasses import replace
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -434,3 +435,33 @@ def test_cli_list_and_run(tmp_path, capsys):
         == 2
     )
     assert "nope.toml" in capsys.readouterr().err
+
+
+def test_a_trial_off_the_plates_shares_the_baselines_predicted_reactions(tmp_path):
+    """On the c3d.org trial (steps off the plates) the baseline is `tlem run`'s default, --grf auto, and a scenario
+    shares its reactions, measured and predicted: the same joint moments (the thesis's if-then assumption), the same
+    predicted frames, no warning of frames off the plates; with --grf plates both stay on the plates alone."""
+    sample = Path(str(resources.files("tlem") / "data" / "examples" / "c3dorg-sample03" / "gait-pig.c3d"))
+    f = scenario_file(
+        tmp_path,
+        """
+        [[scenario]]
+        name = "weak"
+        [[scenario.change]]
+        type = "strength"
+        muscles = ["gluteus_medius"]
+        factor = 0.5
+        """,
+    )
+    motion = prepare_motion(sample, mass=64.0, settings=fast_settings(), time_range=(0.5, 1.5), ground="auto")
+    run_ = run_scenarios(motion, f, fast_settings(), progress=lambda s: None)
+    base, weak = run_.baseline, run_.results["weak"]
+    ground = base.summary["ground_reactions"]
+    assert ground["grf"] == "auto" and any(any(v) for v in ground["predicted_frames"].values())
+    assert weak.summary["ground_reactions"]["predicted_frames"] == ground["predicted_frames"]
+    assert "shared" in weak.summary["ground_reactions"]
+    np.testing.assert_allclose(weak.moments.to_numpy(), base.moments.to_numpy(), atol=1e-9)
+    assert not any("plates do not measure" in w for w in weak.summary["warnings"] + base.summary["warnings"])
+    plates = run_scenarios(motion, f, fast_settings(), progress=lambda s: None, ground="plates")
+    assert plates.baseline.summary["ground_reactions"]["grf"] == "plates"
+    assert any("plates do not measure" in w for w in plates.results["weak"].summary["warnings"])

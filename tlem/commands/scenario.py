@@ -63,8 +63,11 @@ def run(args) -> int:
         markerset=args.markerset,
         settings=settings,
         time_range=window,
+        ground=args.grf,
     )
-    run_ = run_scenarios(motion, scenario_file, settings, progress=lambda text: print(text, flush=True))
+    run_ = run_scenarios(
+        motion, scenario_file, settings, progress=lambda text: print(text, flush=True), ground=args.grf
+    )
     out = write_scenario_run(run_, Path(args.out), gait_outputs=not args.no_gait_outputs)
     m = run_.metrics
     for name in ("baseline", *run_.results):
@@ -131,6 +134,14 @@ def register(subparsers) -> None:
     )
     p_run.add_argument("--height", type=float, help="stature in m (default: estimated from the leg lengths)")
     p_run.add_argument("--markerset", help="marker set name or TOML file (default: the best-matching shipped set)")
+    p_run.add_argument(
+        "--grf",
+        choices=("auto", "plates", "predict"),
+        default="auto",
+        help="the baseline's ground reactions, as tlem run's --grf: 'auto' (default) the plates where they carry a "
+        "foot, predicted from the motion where it stands off them; 'plates'; 'predict' in every frame. Every "
+        "scenario shares the baseline's reactions, so that the joint moments stay the same",
+    )
     add_run_options(p_run)
     p_run.add_argument(
         "--no-gait-outputs", action="store_true", help="write only the comparison, not each run's gait-run folder"

@@ -201,7 +201,7 @@ def run_gait(trial: Trial | str | os.PathLike | None = None, settings: GaitSetti
 
 
 def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameters=None, bar=None,
-                  emg: dict[str, str] | None = None, ground: str = "plates") -> GaitResults:
+                  emg: dict[str, str] | None = None, ground: str | dict = "plates") -> GaitResults:
     """Stages 5-7 (muscle paths, load sharing, contact forces) on a prepared :class:`Motion`, and the
     trial's EMG beside the model's neural input (:mod:`tlem.stages.emg`) when channels map to muscles.
 
@@ -215,8 +215,8 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     ``ground``: ``"plates"`` (the measured ground reactions, in the inverse dynamics) or ``"predict"`` (issue 32:
     contact actuators under the feet, :mod:`tlem.stages.ground_prediction`, join the muscles in the load sharing
     and balance the pelvis's six equations; the inverse dynamics is redone with the predicted reactions, and the
-    measured ones, if any, are only compared with them in the summary's ``ground_reactions``).
-    """
+    measured ones, if any, are only compared with them in the summary's ``ground_reactions``); a dict: shared
+    (:func:`_ground_mode`)."""
     requested, (ground, unmeasured) = ground, _ground_mode(motion, ground)
     settings = RunSettings() if settings is None else settings
     if not isinstance(settings, RunSettings):
@@ -229,7 +229,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
                                                  motion.reactions, motion.mass)
     # with predicted ground reactions the motion's checks (ground reactions, pelvis residuals) are made on the predicted
     # ones, after the load sharing
-    findings = motion_findings(motion, settings.coordinate_filter_period_s) if ground == "plates" else []
+    findings = motion_findings(motion, settings.coordinate_filter_period_s) if ground in ("plates", "shared") else []
     plausibility.raise_errors(findings, trial.path)
     n = time.size
     dt = float(np.median(np.diff(time)))
@@ -247,7 +247,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     t0 = clock.perf_counter()
     params = mu.run_parameters(settings, hill_parameters)
     ligaments, capsule = _capsule_loads(model, settings, idr)
-    ground_summary = {"source": "measured (plates)", "grf": requested}
+    ground_summary = {"source": "measured (plates)", "grf": requested} if ground != "shared" else dict(requested)
     if ground in ("predict", "auto"):
         idr, reactions, extra, ground_summary = _share_with_predicted_ground(
             motion, idr, reactions, paths, params, ligaments, settings, balanced, dt, stage, t0, bar, unmeasured)
@@ -282,7 +282,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
 
     results = _tables(model, mu, time, idr, shared, contact, settings, mass, ligaments, feasible)
     weight = mass * G
-    cycles = complete_cycles(trial, ground, time, reactions, poorly_measured_frames(motion))
+    cycles = complete_cycles(trial, ground_summary["grf"] if ground == "shared" else ground, time, reactions, poorly_measured_frames(motion))
     results.emg, emg_summary = emg_comparison(trial, mu, params, shared, time, cycles, emg, settings.bounds == "ifdo")
     peaks, stance_peaks, feasible_peaks = contact_peaks(trial, time, contact, feasible, cycles, weight)
     verdict = run_verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~lost)
@@ -412,7 +412,12 @@ def _share_with_measured_ground(motion, idr, paths, params, ligaments, capsule, 
 def _ground_mode(motion, ground: str) -> tuple[str, dict | None]:
     """The ground reactions a run uses (issue 32): ``"auto"`` becomes ``"plates"`` where the plates carry every
     stance of the window, else stays (with, per side, the frames a foot stands off the plates,
-    :func:`tlem.stages.ground_prediction.unmeasured_stance`); ``"plates"`` and ``"predict"`` stay."""
+    :func:`tlem.stages.ground_prediction.unmeasured_stance`); ``"plates"`` and ``"predict"`` stay. A dict is
+    ``"shared"``: the motion carries another run's reactions, measured and predicted (its ``dynamics`` and
+    ``reactions``), and the dict is that run's ``summary["ground_reactions"]`` (a scenario's baseline,
+    :mod:`tlem.pipeline.scenarios`)."""
+    if isinstance(ground, dict):
+        return "shared", None
     if ground not in ("plates", "predict", "auto"):
         raise TlemError(f"solve_muscles: ground must be 'plates', 'predict' or 'auto', got {ground!r}")
     if ground != "auto":
