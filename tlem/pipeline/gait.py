@@ -247,7 +247,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     t0 = clock.perf_counter()
     params = mu.run_parameters(settings, hill_parameters)
     ligaments, capsule = _capsule_loads(model, settings, idr)
-    ground_summary = {"source": "measured (plates)", "grf": requested} if ground != "shared" else dict(requested)
+    ground_summary = dict(requested) if isinstance(requested, dict) else {"source": "measured (plates)", "grf": requested}
     if ground in ("predict", "auto"):
         idr, reactions, extra, ground_summary = _share_with_predicted_ground(
             motion, idr, reactions, paths, params, ligaments, settings, balanced, dt, stage, t0, bar, unmeasured)
@@ -282,7 +282,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
 
     results = _tables(model, mu, time, idr, shared, contact, settings, mass, ligaments, feasible)
     weight = mass * G
-    cycles = complete_cycles(trial, ground_summary["grf"] if ground == "shared" else ground, time, reactions, poorly_measured_frames(motion))
+    cycles = complete_cycles(trial, str(ground_summary["grf"] if ground == "shared" else ground), time, reactions, poorly_measured_frames(motion))
     results.emg, emg_summary = emg_comparison(trial, mu, params, shared, time, cycles, emg, settings.bounds == "ifdo")
     peaks, stance_peaks, feasible_peaks = contact_peaks(trial, time, contact, feasible, cycles, weight)
     verdict = run_verdict(peaks, stance_peaks, shared, feasible, settings, idr, reactions, weight, n, ground_summary, ~lost)
@@ -409,7 +409,7 @@ def _share_with_measured_ground(motion, idr, paths, params, ligaments, capsule, 
     stage("load_sharing", t0, n)
     return t0, shared, sharing, moments, lead_in
 
-def _ground_mode(motion, ground: str) -> tuple[str, dict | None]:
+def _ground_mode(motion, ground: str | dict) -> tuple[str, dict | None]:
     """The ground reactions a run uses (issue 32): ``"auto"`` becomes ``"plates"`` where the plates carry every
     stance of the window, else stays (with, per side, the frames a foot stands off the plates,
     :func:`tlem.stages.ground_prediction.unmeasured_stance`); ``"plates"`` and ``"predict"`` stay. A dict is
