@@ -196,3 +196,16 @@ def test_all_zero_ground_reactions_name_the_mot(tmp_path, capsys):
     )
     assert err.startswith(f"tlem run: error: {mot}: the ground reactions are 0 N at most in every sample"), err
     assert "no foot loads a plate" in err and not (tmp_path / "out").exists()
+
+
+def test_options_that_say_nothing_alone_or_twice_are_refused(tmp_path, capsys):
+    """`--coordinates-model` without `--coordinates` was accepted and ignored; a channel given twice to `--emg` kept
+    the last muscle unseen. Both are one line, before anything runs."""
+    trc = str(_subject01() / "subject01_walk1.trc")
+    out = str(tmp_path / "out")
+    err = one_error(capsys, ["run", trc, "--mass", "72.6", "--coordinates-model", "gait2392", "--out", out])
+    assert "--coordinates-model" in err and "--coordinates file" in err
+    err = one_error(capsys, ["run", trc, "--mass", "72.6", "--emg", "EMG1=soleus_r", "--emg", "EMG1=tibialis_anterior_r",
+                             "--out", out])  # fmt: skip
+    assert "EMG1 is mapped twice" in err and "soleus_r" in err and "tibialis_anterior_r" in err
+    assert not (tmp_path / "out").exists()

@@ -269,6 +269,8 @@ def run(args) -> int:
     trial = Path(args.trial)
     if not trial.exists():
         raise TlemError("no such file", trial)
+    if getattr(args, "coordinates_model", None) and not args.coordinates:
+        raise TlemError("--coordinates-model names the model of a --coordinates file: give the file too, or neither")
     out = Path(args.out)
     window, static_window = time_window(args.time), time_window(args.static_time, "--static-time")  # before reading
     output_folder(

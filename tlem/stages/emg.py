@@ -190,6 +190,8 @@ def parse_mapping(items) -> dict[str, str]:
         channel, muscle = str(channel).strip(), str(muscle).strip()
         if not channel or not muscle:
             raise TlemError(f"--emg expects CHANNEL=MUSCLE (e.g. RGAS=gastrocnemius_r), got {item!r}")
+        if out.get(channel, muscle) != muscle:  # one channel records one muscle: the last must not win unseen
+            raise TlemError(f"EMG channel {channel} is mapped twice, to {out[channel]} and to {muscle}: give it once")
         out[channel] = muscle
     return out
 
