@@ -6,6 +6,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+import warnings
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -88,7 +89,13 @@ def dask_client(workers: int | None, scheduler: str | None):
         raise TlemError(f"--workers must be at least 1, got {n}")
 
     def local_cluster():
-        return LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None)
+        # the scheduler's HTTP server (health and metrics; no dashboard here) takes another port when 8787 is taken,
+        # and distributed says so in a raw UserWarning: nothing a batch's user can or need do about it
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message=r"Port \d+ is already in use", category=UserWarning)
+            return LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+            )
 
     try:
         with _workers_forked_warm():
