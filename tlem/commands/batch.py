@@ -6,7 +6,7 @@ from __future__ import annotations
 # command's parser at start, and that should not load dask, pinocchio or numba (`tlem --help`).
 from pathlib import Path
 
-from tlem.commands.options import add_output_options, add_plots_option
+from tlem.commands.options import BATCH_FORCE_HELP, add_output_options, add_plots_option
 from tlem.errors import TlemError
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS
 
@@ -53,7 +53,7 @@ def register(subparsers) -> None:
         metavar="ADDRESS",
         help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786, instead of a local cluster",
     )
-    add_output_options(parser)
+    add_output_options(parser, force_help=BATCH_FORCE_HELP)
     add_plots_option(
         parser,
         default=DEFAULT_BATCH_PLOTS,

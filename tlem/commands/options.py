@@ -53,14 +53,19 @@ WEIGHT_HELP = (
 
 
 FORCE_HELP = (
-    "replace the --out folder even if it is not a tlem result (everything in it is deleted; a folder "
-    "holding an input of the run is still refused)"
+    "replace the --out folder even if it is not a tlem result, holds files its run did not write, or is a "
+    "`tlem batch` folder (everything in it is deleted; a folder holding an input of the run is still refused)"
+)
+BATCH_FORCE_HELP = (
+    "replace the --out folder even if it is not a batch folder (a folder that is not a tlem result, another "
+    "command's result): everything in it is deleted once the cluster is up (a folder holding an input of a "
+    "trial is still refused; a batch folder is filled in, --force or not)"
 )
 
 
-def add_output_options(parser) -> None:
+def add_output_options(parser, force_help: str = FORCE_HELP) -> None:
     """``--force``: the one option every command that writes a result folder shares (see :func:`output_folder`)."""
-    parser.add_argument("--force", action="store_true", help=FORCE_HELP)
+    parser.add_argument("--force", action="store_true", help=force_help)
 
 
 def add_plots_option(parser, default: str = DEFAULT_PLOTS, about: str = "") -> None:

@@ -24,10 +24,11 @@ import tlem
 from tlem.io.files import write_text_atomic
 from tlem.output.cohort import draw_here, write_cohort
 from tlem.output.cycles import FILE as CYCLES_FILE
-from tlem.output.folders import MARKER, is_tlem_result
+from tlem.output.folders import BATCH, MARKER, clear_forced, is_tlem_result
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, PLOTS
 
 REPORT = "batch_report.csv"
+COHORT = "cohort"  # the cohort tables' folder in the batch folder
 REPORT_COLUMNS = (
     "trial",
     "subject",
@@ -85,12 +86,14 @@ def read_summary(folder: Path) -> dict:
 
 
 def make_batch_folder(out: Path) -> None:
-    """The batch folder made and marked as a tlem result (once the cluster is up: no empty folder on errors)."""
+    """The batch folder made and marked as a tlem result (once the cluster is up: no empty folder on errors); a
+    folder ``--force`` allowed replacing (:func:`tlem.output.folders.clear_forced`) is removed first."""
+    clear_forced(out)
     out.mkdir(parents=True, exist_ok=True)
     if not (out / MARKER).is_file():
         info = {
             "tlem_version": tlem.__version__,
-            "command": "batch",
+            "command": BATCH,
             "pid": os.getpid(),
             "host": socket.gethostname(),
             "created": clock.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -112,7 +115,7 @@ def write_report(rows: list[dict], order: list[str], out: Path, draw=draw_here) 
     write_text_atomic(out / REPORT, report.to_csv(index=False, float_format="%.3f"))
     complete = report[report["status"] != "failed"]
     write_cohort(
-        [(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / "cohort", draw=draw
+        [(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / COHORT, draw=draw
     )
     return report
 

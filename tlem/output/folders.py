@@ -4,9 +4,11 @@ Every command that writes a folder (``tlem run``, ``demo``, ``scale``, ``ik``, `
 run``) first calls :func:`prepare_output`, before any computation: the destination must not exist, or be
 empty, or be a previous tlem result (it holds the marker file :data:`MARKER`, written into every result
 folder); anything else is refused (``--force`` replaces it, but never when an input file of the run lies
-inside it). The parent must be writable (tried by making and removing a folder there), and
-temporaries left by killed runs (``.OUT.xxxxxxxx`` beside ``OUT`` holding the marker of a process that
-no longer runs, or older than a day) are removed.
+inside it). A ``tlem batch`` folder (:func:`is_batch_folder`) is filled in by batches only: every other
+command refuses it (``--force`` replaces it whole), and a batch refuses any other command's result. The
+parent must be writable (tried by making and removing a folder there), and temporaries left by killed runs
+(``.OUT.xxxxxxxx`` beside ``OUT`` holding the marker of a process that no longer runs, or older than a day)
+are removed.
 
 The folder is then built under a temporary name beside the destination (:func:`atomic_folder`) and
 moved into place only when it is complete, so a failure never leaves a half-written result (and an
@@ -37,6 +39,7 @@ from tlem.errors import TlemError
 from tlem.io.files import current_umask
 
 MARKER = ".tlem-result"  # in every folder tlem writes: {"tlem_version", "command", "pid", "host", "created"}
+BATCH = "batch"  # the marker's command in a batch folder (tlem.output.batch.make_batch_folder): filled in, not replaced
 STALE_AFTER_S = 24 * 3600.0  # a temporary older than this is a leftover whatever its marker says
 COMMAND_LINE: list[str] = []  # the command line being run (set by tlem.cli.main), recorded in the marker
 _FORCED: set[Path] = set()  # destinations --force allowed to replace (prepare_output)
@@ -81,10 +84,17 @@ def _litter(name: str) -> bool:
     return name in (".DS_Store", "Thumbs.db", "desktop.ini") or name.startswith("._")
 
 
+def is_batch_folder(folder) -> bool:
+    """Whether ``folder`` is a ``tlem batch`` folder: its trials' result folders, the report and cohort/ (and
+    whatever a user put beside them: its marker lists no files). Batches write into it; nothing replaces it whole
+    without --force."""
+    return _marker(folder).get("command") == BATCH
+
+
 def foreign_files(folder) -> list[str]:
     """What a previous tlem result holds that its run did not write (a user's notes put into it), from the list
     of written files its marker keeps; a folder is named once, not its content. [] for a marker without the
-    list (written by a tlem older than this rule, or a batch folder, which is never replaced whole)."""
+    list (written by a tlem older than this rule, or a batch folder: :func:`is_batch_folder`)."""
     written = _marker(folder).get("files")
     if not isinstance(written, list):
         return []
@@ -105,12 +115,64 @@ def foreign_files(folder) -> list[str]:
     return sorted(foreign)
 
 
+def _refusal(out: Path, *, batch: bool = False, option: str = "--out") -> str | None:
+    """Why the existing folder ``out`` may not be written without --force (None: it may). A batch (``batch``) fills
+    an empty folder or a batch folder; any other command replaces an empty folder, or a previous result (not a
+    batch's) holding only what its run wrote."""
+    if not any(out.iterdir()):
+        return None
+    instead = f"choose another {option}, or add --force to replace the folder and everything in it"
+    if is_batch_folder(out):
+        if batch:
+            return None
+        return (
+            "is a `tlem batch` folder (its trials' results, batch_report.csv, cohort/), which only `tlem batch` "
+            f"writes into: nothing was written; {instead}"
+        )
+    if not is_tlem_result(out):
+        return f"exists and is not a tlem result (no {MARKER} in it): nothing was written; {instead}"
+    if batch:
+        return (
+            f"is the result of {_writer(_marker(out))}, not a batch folder, and a batch would mix its trials "
+            f"into it: nothing was written; {instead}"
+        )
+    foreign = foreign_files(out)
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
+        return (
+            f"is a previous tlem result, but holds files its run did not write ({shown}), which replacing it "
+            f"would delete: nothing was written; move them out, choose another {option}, or add --force to "
+            "replace the folder and everything in it"
+        )
+    return None
+
+
 def _replaceable(out: Path) -> bool:
     if not out.exists():
         return True
-    return out.is_dir() and (
-        not any(out.iterdir()) or (is_tlem_result(out) and not foreign_files(out)) or out in _FORCED
-    )
+    return out.is_dir() and (out in _FORCED or _refusal(out) is None)
+
+
+def forced(out) -> bool:
+    """Whether ``prepare_output(out, force=True)`` allowed replacing the folder ``out`` (it is to go)."""
+    return _absolute(out) in _FORCED
+
+
+def clear_forced(out) -> None:
+    """For a writer that fills a folder in place (a batch) instead of moving a complete one in (:func:`atomic_folder`):
+    the folder that --force allowed replacing (:func:`forced`) removed now, nothing otherwise (a symlink: the link,
+    not the folder it points to)."""
+    out = _absolute(out)
+    if out not in _FORCED:
+        return
+    _FORCED.discard(out)
+    if out.is_symlink():
+        out.unlink()
+    elif out.is_dir():
+        old = out.parent / f".{out.name}.old-{os.getpid()}"
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(out, old)  # gone at once from --out, then deleted
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def _state(out: Path) -> tuple | None:
@@ -172,15 +234,19 @@ def _inside(path: Path, folder: Path) -> bool:
         return False
 
 
-def prepare_output(out, *, force: bool = False, inputs=(), option: str = "--out") -> Path:
+def prepare_output(out, *, force: bool = False, inputs=(), option: str = "--out", batch: bool = False) -> Path:
     """Check that ``out`` may be written, before the computation; returns it (absolute).
 
     Refused, each with one line naming the folder: a file of that name; a folder holding the current
-    folder; an existing folder that is neither empty nor a tlem result (unless ``force``); any of
-    ``inputs`` (files or folders the run reads) inside it (even with ``force``); a parent that cannot be
-    written. Leftover temporaries of killed runs beside ``out`` are removed.
+    folder; an existing folder that is neither empty nor a tlem result, a previous result holding files its
+    run did not write, or a batch folder (each unless ``force``); any of ``inputs`` (files or folders the run
+    reads) inside it (even with ``force``); a parent that cannot be written. ``batch``: ``out`` is a batch's,
+    filled in rather than replaced: a batch folder is used, another command's result refused (unless
+    ``force``; :func:`clear_forced` then removes it). Leftover temporaries of killed runs beside ``out`` are
+    removed.
     """
     given, out = Path(out), _absolute(out)  # messages name the folder as the user gave it
+    _FORCED.discard(out)  # allowed by this call's force only (not by an earlier command's in this process)
     if out.exists() and not out.is_dir():
         raise TlemError(f"exists and is not a folder ({option} names the folder to write)", given)
     try:
@@ -205,22 +271,10 @@ def prepare_output(out, *, force: bool = False, inputs=(), option: str = "--out"
             f"wait for it, or choose another {option}",
             given,
         )
-    if out.exists() and not _replaceable(out):
+    refusal = _refusal(out, batch=batch, option=option) if out.exists() else None
+    if refusal is not None:
         if not force:
-            foreign = foreign_files(out) if is_tlem_result(out) else []
-            if foreign:
-                shown = ", ".join(foreign[:3]) + (f" and {len(foreign) - 3} more" if len(foreign) > 3 else "")
-                raise TlemError(
-                    f"is a previous tlem result, but holds files its run did not write ({shown}), which "
-                    f"replacing it would delete: nothing was written; move them out, choose another "
-                    f"{option}, or add --force to replace the folder and everything in it",
-                    given,
-                )
-            raise TlemError(
-                f"exists and is not a tlem result (no {MARKER} in it): nothing was written; choose another "
-                f"{option}, or add --force to replace the folder and everything in it",
-                given,
-            )
+            raise TlemError(refusal, given)
         _FORCED.add(out)
     parent = out.parent
     existing = parent
@@ -323,6 +377,8 @@ def replacing(out) -> str | None:
     out = _absolute(out)
     if not out.is_dir() or not is_tlem_result(out):
         return None
+    if is_batch_folder(out):  # only with --force
+        return f"replacing the batch folder {out} and everything in it (written by {_writer(_marker(out))})"
     return f"replacing the previous result in {out} (written by {_writer(_marker(out))})"
 
 
@@ -469,7 +525,7 @@ def atomic_folder(out):
     if out.exists() and not out.is_dir():
         raise TlemError("exists and is not a folder", out)
     if not _replaceable(out):
-        raise TlemError(f"exists and is not a tlem result (no {MARKER} in it): nothing was written", out)
+        raise TlemError(_refusal(out) or "cannot be replaced", out)
     seen = _SEEN.pop(out) if out in _SEEN else _state(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)

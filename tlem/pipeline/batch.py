@@ -58,7 +58,7 @@ import pandas as pd
 import tlem
 from tlem.errors import TlemError
 from tlem.output import batch as batch_report
-from tlem.output.folders import prepare_output, release_lock
+from tlem.output.folders import forced, prepare_output, release_lock
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, DEFAULT_PLOTS, PLOTS
 from tlem.pipeline.cluster import drawn_on, local_workers, session_client
 from tlem.pipeline.settings import RunSettings
@@ -447,7 +447,7 @@ def run_trial(spec: TrialSpec, out_root: str, plots: str = DEFAULT_BATCH_PLOTS) 
 def _prepare_out(out, specs: list[TrialSpec], session, force: bool) -> Path:
     """The batch folder checked as every output folder is (before anything runs)."""
     inputs = [session] + [p for spec in specs for p in input_files(spec)]
-    return prepare_output(out, force=force, inputs=inputs)
+    return prepare_output(out, force=force, inputs=inputs, batch=True)
 
 
 def run_batch(
@@ -472,13 +472,15 @@ def run_batch(
     """
     if plots not in PLOTS:
         raise ValueError(f"plots must be one of {', '.join(PLOTS)}, not {plots!r}")
-    specs = list(session) if isinstance(session, (list, tuple)) else read_session(session)
-    out = _prepare_out(out, specs, None if isinstance(session, (list, tuple)) else session, force)
+    given = isinstance(session, (list, tuple))
+    specs = list(session) if given else read_session(session)
+    out = _prepare_out(out, specs, None if given else session, force)
+    replaced = forced(out)  # --force over a folder that is not a batch's: it goes, no trial in it is kept
     started = clock.perf_counter()
     rows, pending = [], []
     for spec in specs:  # complete results are skipped here already: a finished session needs no cluster
         digest = input_hash(spec, plots)
-        if batch_report.complete_result(out / spec.name, digest):
+        if not replaced and batch_report.complete_result(out / spec.name, digest):
             rows.append(
                 batch_report.with_warnings(
                     {
