@@ -108,6 +108,53 @@ def test_session_errors_are_one_line_naming_the_file(tmp_path, text, message):
     assert message in str(error.value) and error.value.path == path and "\n" not in str(error.value)
 
 
+@pytest.mark.parametrize(
+    "name, problem",
+    [
+        ("../escaped", "is a path"),
+        ("/tmp/tlem-absname", "is an absolute path"),
+        ("a/b", "is a path"),
+        ("a\\b", "is a path"),
+        (".", "starts with '.'"),
+        ("..", "starts with '.'"),
+        ("", "is empty"),
+        ("cohort", "is the batch's own cohort folder"),
+        ("batch_report.csv", "is the batch's own report"),
+    ],
+)
+def test_a_trial_name_that_is_no_plain_folder_name_is_a_session_error(tmp_path, capsys, monkeypatch, name, problem):
+    """A trial's name is its result folder in --out: a path in it wrote outside the batch folder (or nested
+    folders), and exited 0; now the session is refused before anything runs, exit 2, naming the file, the trial
+    and the name."""
+    from tlem.cli import main
+    from tlem.pipeline import batch, cluster
+
+    def started(*args, **kwargs):
+        raise AssertionError("the batch started a cluster for a session it must refuse")
+
+    monkeypatch.setattr(batch, "session_client", started)
+    monkeypatch.setattr(cluster, "start_worker_server", lambda: None)
+    monkeypatch.chdir(tmp_path)
+    work = tmp_path / "work"
+    work.mkdir()
+    session = work / "session.toml"
+    walk = SUBJECT01 / "subject01_walk1.trc"
+    session.write_text(  # the name as a TOML literal string: no escapes
+        f'[[trial]]\nname = "walk"\ntrial = "{walk}"\n[[trial]]\nname = \'{name}\'\ntrial = "{walk}"\n'
+    )
+    assert main(["batch", str(session), "--out", str(work / "out"), "--plots", "none"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert f"{session}: trial 2 (subject01_walk1.trc): name {name!r} {problem}" in err, err
+    assert sorted(p.name for p in work.iterdir()) == ["session.toml"] and not Path("/tmp/tlem-absname").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["work"]
+    # the same through the API, given the trials
+    specs = [batch.TrialSpec(name=name, subject="s", trial=walk)]
+    with pytest.raises(TlemError, match="trial 1"):
+        batch.run_batch(specs, work / "out", progress=False)
+    assert not (work / "out").exists()
+
+
 def test_input_hash_follows_file_contents_and_settings(tmp_path):
     trial = tmp_path / "w.trc"
     trial.write_text("one")

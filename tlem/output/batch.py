@@ -85,6 +85,26 @@ def read_summary(folder: Path) -> dict:
         return {}
 
 
+def name_problem(name: str) -> str | None:
+    """Why a trial's ``name`` cannot name its result folder in the batch folder (None: it can). It must be one
+    plain folder name there: not empty, no path (no separator, not absolute), not hidden (``.``, ``..``, the
+    marker, tlem's temporaries ``.NAME.xxxxxxxx`` start with a dot), no control character, and not one of the
+    batch's own files."""
+    if not name.strip():
+        return "is empty"
+    if os.path.isabs(name):
+        return "is an absolute path"
+    if "/" in name or "\\" in name:
+        return "is a path (it holds a separator, / or \\)"
+    if name.startswith("."):
+        return "starts with '.' (., .. and hidden names are not result folders)"
+    if any(ord(c) < 32 for c in name):
+        return "holds a control character"
+    if name.casefold() in (REPORT, COHORT):
+        return f"is the batch's own {'report' if name.casefold() == REPORT else 'cohort folder'}"
+    return None
+
+
 def make_batch_folder(out: Path) -> None:
     """The batch folder made and marked as a tlem result (once the cluster is up: no empty folder on errors); a
     folder ``--force`` allowed replacing (:func:`tlem.output.folders.clear_forced`) is removed first."""

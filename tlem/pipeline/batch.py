@@ -4,7 +4,8 @@ The session file is TOML (a ``[defaults]`` table and one ``[[trial]]`` table per
 per trial, a header naming the columns). The keys, the same in both:
 
 ``trial``            the walking trial (required); paths are relative to the session file
-``name``             the trial's result folder under ``--out`` (default: the trial's file name without suffix)
+``name``             the trial's result folder under ``--out``, one plain folder name (default: the trial's file
+                     name without suffix)
 ``subject``          the subject (default: the static trial's name, else the trial's); cohort plots are per subject
 ``static``, ``static_time``, ``mass``, ``height``, ``markerset``, ``coordinates``, ``coordinates_model``,
 ``ik_setup``, ``grf``, ``time``, ``criterion``, ``bounds``, ``sigma``, ``weight``   as the options of
@@ -188,7 +189,7 @@ def _spec(row: dict, number: int, session: Path) -> TrialSpec:
     static = paths.get("static")
     subject = str(row.get("subject") or (static.stem if static is not None else trial.stem))
     return TrialSpec(
-        name=str(row.get("name") or trial.stem),
+        name=str(row["name"]) if "name" in row else trial.stem,
         subject=subject,
         trial=trial,
         static=static,
@@ -258,7 +259,16 @@ def _settings(row: dict) -> dict:
     return out
 
 
-def _check_unique(specs: list[TrialSpec], session: Path) -> None:
+def _check_unique(specs: list[TrialSpec], session: Path | None) -> None:
+    """Each trial's result folder one plain folder name of its own in the batch folder; one subject, one model."""
+    for number, spec in enumerate(specs, start=1):
+        problem = batch_report.name_problem(spec.name)
+        if problem:
+            raise TlemError(
+                f"trial {number} ({spec.trial.name}): name {spec.name!r} {problem}; a trial's 'name' (default: its "
+                "file's name) is its result folder in --out: one plain folder name",
+                session,
+            )
     seen = {}
     for spec in specs:
         if spec.name in seen:
@@ -474,6 +484,8 @@ def run_batch(
         raise ValueError(f"plots must be one of {', '.join(PLOTS)}, not {plots!r}")
     given = isinstance(session, (list, tuple))
     specs = list(session) if given else read_session(session)
+    if given:
+        _check_unique(specs, None)
     out = _prepare_out(out, specs, None if given else session, force)
     replaced = forced(out)  # --force over a folder that is not a batch's: it goes, no trial in it is kept
     started = clock.perf_counter()
