@@ -24,10 +24,11 @@ import tlem
 from tlem.io.files import write_text_atomic
 from tlem.output.cohort import draw_here, write_cohort
 from tlem.output.cycles import FILE as CYCLES_FILE
-from tlem.output.folders import MARKER, is_tlem_result
+from tlem.output.folders import BATCH, MARKER, clear_forced, is_tlem_result
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, PLOTS
 
 REPORT = "batch_report.csv"
+COHORT = "cohort"  # the cohort tables' folder in the batch folder
 REPORT_COLUMNS = (
     "trial",
     "subject",
@@ -84,13 +85,35 @@ def read_summary(folder: Path) -> dict:
         return {}
 
 
+def name_problem(name: str) -> str | None:
+    """Why a trial's ``name`` cannot name its result folder in the batch folder (None: it can). It must be one
+    plain folder name there: not empty, no path (no separator, not absolute), not hidden (``.``, ``..``, the
+    marker, tlem's temporaries ``.NAME.xxxxxxxx`` start with a dot), no control character, and not one of the
+    batch's own files."""
+    if not name.strip():
+        return "is empty"
+    if os.path.isabs(name):
+        return "is an absolute path"
+    if "/" in name or "\\" in name:
+        return "is a path (it holds a separator, / or \\)"
+    if name.startswith("."):
+        return "starts with '.' (., .. and hidden names are not result folders)"
+    if any(ord(c) < 32 for c in name):
+        return "holds a control character"
+    if name.casefold() in (REPORT, COHORT):
+        return f"is the batch's own {'report' if name.casefold() == REPORT else 'cohort folder'}"
+    return None
+
+
 def make_batch_folder(out: Path) -> None:
-    """The batch folder made and marked as a tlem result (once the cluster is up: no empty folder on errors)."""
+    """The batch folder made and marked as a tlem result (once the cluster is up: no empty folder on errors); a
+    folder ``--force`` allowed replacing (:func:`tlem.output.folders.clear_forced`) is removed first."""
+    clear_forced(out)
     out.mkdir(parents=True, exist_ok=True)
     if not (out / MARKER).is_file():
         info = {
             "tlem_version": tlem.__version__,
-            "command": "batch",
+            "command": BATCH,
             "pid": os.getpid(),
             "host": socket.gethostname(),
             "created": clock.strftime("%Y-%m-%dT%H:%M:%S%z"),
@@ -112,7 +135,7 @@ def write_report(rows: list[dict], order: list[str], out: Path, draw=draw_here) 
     write_text_atomic(out / REPORT, report.to_csv(index=False, float_format="%.3f"))
     complete = report[report["status"] != "failed"]
     write_cohort(
-        [(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / "cohort", draw=draw
+        [(r.trial, r.subject, Path(r.folder) / CYCLES_FILE) for r in complete.itertuples()], out / COHORT, draw=draw
     )
     return report
 
