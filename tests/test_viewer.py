@@ -16,7 +16,7 @@ from meshcat.servers.zmqserver import VIEWER_ROOT
 from tlem import viewer
 from tlem.cli import main
 from tlem.errors import TlemError
-from tlem.output.viewer_file import ViewerResults, load_results, save_results
+from tlem.output.viewer_file import NOT_A_VIEWER_FILE, ViewerResults, load_results, save_results
 from tlem.viewer.animation import key_masks
 
 # Few frames: every check below holds for any number of them, and the animation's cost (building
@@ -59,6 +59,40 @@ def test_results_round_trip(tmp_path, walk):
     (tmp_path / "empty").mkdir()
     with pytest.raises(TlemError, match="viewer.npz"):  # a folder, but not a run's
         load_results(tmp_path / "empty")
+
+
+@pytest.mark.parametrize(
+    "damage",
+    ["truncated", "empty", "text", "npy", "member", "plain_file"],
+)
+def test_a_damaged_viewer_file_is_one_line(tmp_path, capsys, walk, damage):
+    """`tlem view RESULTS` on a damaged viewer.npz gave zipfile.BadZipFile (truncated) or EOFError (empty)
+    tracebacks, and numpy's "pickled (object) data ... allow_pickle" advice for a text file: now one line naming it."""
+    file = save_results(tmp_path / "run", walk)
+    raw = file.read_bytes()
+    target = tmp_path / "run"
+    if damage == "truncated":
+        file.write_bytes(raw[:1000])
+    elif damage == "empty":
+        file.write_bytes(b"")
+    elif damage == "text":
+        file.write_text("time,q\n0,1\n")
+    elif damage == "npy":  # one array, not a zip of them
+        np.save(tmp_path / "one.npy", walk.q)
+        (tmp_path / "one.npy").replace(file)
+    elif damage == "member":  # the directory intact, a member's compressed data overwritten
+        at = raw.index(b"q.npy") + 200
+        file.write_bytes(raw[:at] + bytes(64) + raw[at + 64 :])
+    else:  # a plain file given as the results folder
+        target = tmp_path / "notes.txt"
+        target.write_text("a run's notes\n")
+    with pytest.raises(TlemError) as info:
+        load_results(target)
+    assert str(info.value) == f"{file if damage != 'plain_file' else target}: {NOT_A_VIEWER_FILE}"
+    assert main(["view", str(target), "--html", str(tmp_path / "x.html")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not a tlem viewer file (damaged or truncated" in err and "Traceback" not in err
+    assert not (tmp_path / "x.html").exists()
 
 
 def test_paths_follow_the_muscle_set_with_wrap_arcs(model):

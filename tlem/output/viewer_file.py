@@ -7,8 +7,12 @@ reads it back. Plain numpy arrays only (no pickles), so the file opens without t
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import tokenize
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -16,6 +20,8 @@ import numpy as np
 
 from tlem.errors import TlemError
 from tlem.output.folders import describe_temporary
+
+NOT_A_VIEWER_FILE = "not a tlem viewer file (damaged or truncated; rerun the run to write it again)"
 
 
 @dataclass
@@ -127,27 +133,24 @@ def load_results(path) -> ViewerResults:
             "(time, q, activations, ground reactions; see tlem.output.viewer_file.load_results)",
             file,
         )
-    try:
-        data = np.load(file, allow_pickle=False)
-    except (OSError, ValueError) as error:
-        raise TlemError(f"cannot read the viewer results: {error}", file) from None
+    data = _read_arrays(file)
     for key in ("time", "q"):
         if key not in data:
             raise TlemError(f"viewer results lack {key!r}", file)
     grf = {}
     for side in ("r", "l"):
         if f"grf_force_{side}" in data:
-            grf[side] = {"force": data[f"grf_force_{side}"], "cop": data[f"grf_cop_{side}"]}
+            grf[side] = {"force": data[f"grf_force_{side}"], "cop": data.get(f"grf_cop_{side}")}
             if f"grf_predicted_{side}" in data:
                 grf[side]["predicted"] = data[f"grf_predicted_{side}"]
-    contact = {k[len("contact_") :]: data[k] for k in data.files if k.startswith("contact_")}
+    contact = {k[len("contact_") :]: v for k, v in data.items() if k.startswith("contact_")}
     cycles = read_cycles(file.parent / "summary.json")  # its errors name the summary
     try:
         return ViewerResults(
             time=data["time"],
             q=data["q"],
             element_names=tuple(str(s) for s in data["element_names"]) if "element_names" in data else (),
-            activations=data["activations"] if "activations" in data else None,
+            activations=data.get("activations"),
             ground_reactions=grf,
             contact_forces=contact,
             body_weight=float(data["body_weight"]) if "body_weight" in data else None,
@@ -155,6 +158,40 @@ def load_results(path) -> ViewerResults:
         )
     except TlemError as error:
         raise TlemError(error.message, file) from None
+    except (TypeError, ValueError):  # arrays of another kind (text, several values for the body weight)
+        raise TlemError(NOT_A_VIEWER_FILE, file) from None
+
+
+# what a file that numpy cannot read as an .npz of plain arrays raises, by where it breaks: the zip's directory or a
+# member's compressed data (BadZipFile, zlib.error, EOFError, NotImplementedError for an unknown compression method,
+# OSError), the .npy header (ValueError, tokenize.TokenError, SyntaxError), no zip at all (ValueError: "pickled data")
+_UNREADABLE = (
+    zipfile.BadZipFile,
+    zlib.error,
+    EOFError,
+    NotImplementedError,
+    OSError,
+    ValueError,
+    tokenize.TokenError,
+    SyntaxError,
+)
+
+
+def _read_arrays(file: Path) -> dict[str, np.ndarray]:
+    """Every array of a ``viewer.npz``, read at once (numpy reads the members lazily): a file that is not one
+    (empty, truncated, damaged, text, a folder's other file given as RESULTS_DIR) is one clear error naming it."""
+    try:
+        raw = file.read_bytes()
+    except OSError as error:
+        raise TlemError(f"cannot read the viewer results: {error.strerror or error}", file) from None
+    try:
+        data = np.load(io.BytesIO(raw), allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):  # a plain .npy: one array, not a run's
+            raise TlemError(NOT_A_VIEWER_FILE, file)
+        with data:
+            return {k: data[k] for k in data.files}
+    except _UNREADABLE:
+        raise TlemError(NOT_A_VIEWER_FILE, file) from None
 
 
 def read_cycles(summary) -> dict[str, list[dict]]:
