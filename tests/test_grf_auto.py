@@ -6,13 +6,15 @@ from __future__ import annotations
 import shutil
 from importlib import resources
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
+from tlem.errors import TlemError
 from tlem.io.opensim import read_grf, read_table
 from tlem.output.ground_reactions import write_ground_reactions
-from tlem.pipeline.gait import run_gait
+from tlem.pipeline.gait import run_gait, solve_muscles
 from tlem.stages.inverse_dynamics import GroundReaction
 
 EXAMPLE = Path(str(resources.files("tlem") / "data" / "examples" / "opensim-subject01"))
@@ -89,6 +91,21 @@ def test_plates_carrying_every_stance_keep_todays_run():
     )
     g = r.summary["ground_reactions"]
     assert g == {"source": "measured (plates)", "grf": "auto"}
+
+
+def test_a_motion_without_a_floor_is_one_error_naming_the_trial(tlem_model):
+    """--grf auto finds the floor from the feet's motion before the load sharing (unmeasured_stance). A motion in
+    which no foot is ever slow (a TRC whose markers were shifted by a lost field) ended in floor_motion's ValueError
+    traceback; now a TlemError naming the trial, as --grf predict's contact actuators already gave."""
+    n = 5
+    q = np.tile(tlem_model.neutral_configuration(), (n, 1))
+    v = np.zeros((n, tlem_model.pin_model.nv))
+    v[:, 1] = 1.0  # the whole body rising at 1 m/s: no frame in which a foot is slow
+    motion = SimpleNamespace(
+        model=tlem_model, dynamics=SimpleNamespace(q=q, v=v), trial=SimpleNamespace(path=Path("walk.trc"))
+    )
+    with pytest.raises(TlemError, match=r"^walk\.trc: no frame in which a foot is slower .* floor cannot be found"):
+        solve_muscles(motion, ground="auto")
 
 
 def test_ground_reactions_mot_round_trips_in_opensims_layout(tmp_path):

@@ -266,6 +266,48 @@ def test_a_trc_separated_by_spaces_is_read(tmp_path):
     assert "line 10: 5 fields, the header names 8" in str(_expect_error(short))
 
 
+def test_a_trc_row_that_lost_a_field_is_refused_with_its_line(tmp_path):
+    """The bundled walk with its 10th field dropped from every row (the markers after it shifted by one coordinate)
+    read as a whole trial with one marker gap, and its run ended in a ValueError traceback ("the floor cannot be
+    found"). The row's trailing tab made its field count the header's: the row ends inside a marker."""
+    lines = (S01 / "subject01_walk1.trc").read_text().splitlines()
+    for k in range(6, len(lines)):
+        if lines[k].strip():
+            fields = lines[k].split("\t")
+            del fields[9]
+            lines[k] = "\t".join(fields)
+    walk = tmp_path / "walk.trc"
+    walk.write_text("\n".join(lines) + "\n")
+    assert "line 7: 124 fields up to its last value, which ends inside a marker" in str(_expect_error(walk))
+    # one row is enough, and a field too many is said the same way
+    rows = _rows()
+    rows[4] = rows[4][:5] + rows[4][6:]
+    assert "line 11: 7 fields" in str(_expect_error(_trc(tmp_path, rows, name="one.trc")))
+    rows = _rows()
+    rows[2][5:] = [9]  # the second marker left out (blank), and a value one too many
+    assert "line 9: 6 fields" in str(_expect_error(_trc(tmp_path, rows, name="extra.trc")))
+
+
+@pytest.mark.parametrize("form", ["trailing_tab", "blank_last_marker", "last_marker_left_out", "all_left_out"])
+def test_trc_rows_as_tools_write_them_are_read(tmp_path, form):
+    """What real files do stays read: a tab after the last field (OpenSim, Motion Analysis), a blank last marker
+    written as empty fields, or its fields left out (the row then ends after a whole marker)."""
+    rows = _rows()
+    if form == "trailing_tab":
+        rows = [r + [""] for r in rows]
+    elif form == "blank_last_marker":
+        rows[3][5:8] = ["", "", ""]
+    elif form == "last_marker_left_out":
+        rows[3][5:8] = []
+    else:
+        rows[3][2:8] = []
+    m = read_trial(_trc(tmp_path, rows)).markers
+    assert m.positions.shape == (10, 2, 3)
+    left_out = {"blank_last_marker": [1], "last_marker_left_out": [1], "all_left_out": [0, 1]}.get(form, [])
+    assert np.isnan(m.positions[3]).all(axis=1).tolist() == [i in left_out for i in (0, 1)]
+    assert np.isfinite(np.delete(m.positions, 3, axis=0)).all()
+
+
 @pytest.mark.parametrize("encoding", ["utf-16", "utf-16-le", "utf-16-be"])
 def test_a_utf16_trc_is_read(tmp_path, encoding):
     """Was "not a text file (binary content)": Windows tools save "Unicode" text as UTF-16."""

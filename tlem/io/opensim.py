@@ -163,7 +163,10 @@ def read_trc(path: str | Path) -> Trial:
     rows = [split(ln) for _, ln in numbered]
     if not rows:
         raise TlemError("the TRC file has no data rows", path)
-    data = _floats(rows, 2 + 3 * nmark, path, 6, [k for k, _ in numbered], exact=spaced)
+    width = 2 + 3 * nmark
+    if not spaced:
+        _check_row_widths(rows, width, nmark, path, [k for k, _ in numbered])
+    data = _floats(rows, width, path, 6, [k for k, _ in numbered], exact=spaced)
     if data.shape[0] != nframes:
         raise TlemError(
             f"truncated or inconsistent TRC file: the header says {nframes} frames, the file has {data.shape[0]} rows",
@@ -176,6 +179,25 @@ def read_trc(path: str | Path) -> Trial:
     names, pos, warnings = unique_marker_columns(names, pos, path)
     meta = {"format": "trc", "units_in_file": info["Units"], "rate_Hz": rate, "vertical_convention": "y (OpenSim)"}
     return Trial(sources=(path,), markers=Markers(tuple(names), time, pos), metadata=meta, warnings=tuple(warnings))
+
+
+def _check_row_widths(rows: list[list[str]], width: int, nmark: int, path: Path, line_numbers: list[int]) -> None:
+    """A tab-separated data row holds Frame#, Time and three fields per marker, then perhaps empty fields (a trailing
+    tab, as OpenSim and most tools write). Shorter is read (the trailing markers blank) only when it ends after a
+    whole marker: a row ending inside one has lost or gained a field on the way, and every marker after that field
+    has its coordinates shifted by one (an x read as a y), which no later check sees: a trial with one field dropped
+    from every row was inspected as whole and its run failed far later, finding no floor. A last marker with only
+    some of its fields is refused with it (it cannot be told from a shifted row)."""
+    for row, line in zip(rows, line_numbers, strict=True):
+        n = len(row)
+        while n and not row[n - 1].strip():
+            n -= 1
+        if n < width and (n - 2) % 3:
+            raise TlemError(
+                f"line {line}: {n} fields up to its last value, which ends inside a marker (the header's {nmark} "
+                f"markers take 2 + 3 x {nmark} = {width}): a value is missing or one too many",
+                path,
+            )
 
 
 # --------------------------------------------------------------------------- MOT / STO

@@ -322,8 +322,6 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     return add_cycle_views(results)  # the shown cycles, stance peaks, muscle ranking (summary's muscle_ranking)
 
 
-
-
 def _subject_strength(model, settings: RunSettings, muscles, hill_parameters):
     """(model, strength report or None): the subject's strength (tlem.model.strength), the model's PCSA and element
     masses for the whole run; the specimen's model as it is."""
@@ -417,7 +415,10 @@ def _ground_mode(motion, ground: str) -> tuple[str, dict | None]:
         raise TlemError(f"solve_muscles: ground must be 'plates', 'predict' or 'auto', got {ground!r}")
     if ground != "auto":
         return ground, None
-    unmeasured = unmeasured_stance(motion)
+    try:
+        unmeasured = unmeasured_stance(motion)
+    except ValueError as error:  # the floor is found from the feet's motion (as contact_actuators does): none in it
+        raise TlemError(str(error), motion.trial.path) from None
     return ("auto" if any(v.any() for v in unmeasured.values()) else "plates"), unmeasured
 
 
@@ -437,7 +438,7 @@ def _share_with_predicted_ground(motion, idr, reactions, paths, params, ligament
         prediction = contact_actuators(model, idr, balanced, reactions if measured_where_carried and reactions else None,
                                        unmeasured)  # no plates at all: every frame predicted
     except ValueError as error:
-        raise TlemError(f"{trial.path}: {error}") from None
+        raise TlemError(str(error), trial.path) from None
     coords = prediction.coords
     if isinstance(paths.arms, FrameArms):  # muscles are internal forces: no moment arm on the free flyer
         arms = paths.arms.with_leading_zeros(len(ROOT))
