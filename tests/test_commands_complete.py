@@ -121,6 +121,37 @@ def test_check_paths_sweeps_every_coordinate_and_its_findings_hold(capsys):
             assert p["element"] in inside, p
 
 
+@pytest.mark.parametrize(
+    "argv, said",
+    [
+        (["--step", "0"], "argument --step: must be a positive finite number of degrees, got '0'"),
+        (["--step", "-1"], "argument --step: must be a positive finite number of degrees, got '-1'"),
+        (["--bones", "--step", "nan"], "argument --step: must be a positive finite number of degrees, got 'nan'"),
+        (["--bones", "--threshold", "inf"], "argument --threshold: must be a positive finite number of mm"),
+    ],
+)
+def test_check_paths_refuses_a_step_that_sweeps_nothing(capsys, argv, said):
+    """`check-paths --step 0` gave a ValueError traceback; `--step -1` swept no configuration and said "no problems"
+    with exit status 0. Now argparse's one-line error, status 2, before the model is loaded."""
+    with pytest.raises(SystemExit) as stop:
+        main(["check-paths", *argv])
+    assert stop.value.code == 2
+    captured = capsys.readouterr()
+    assert said in captured.err and captured.err.count("\n") == 1 and "no problems" not in captured.out
+
+
+@pytest.mark.parametrize("value", ["0:90:nan", "nan:90", "0:inf", "0:90:1e-12", "0:90:0"])
+def test_moment_arms_refuses_a_range_it_cannot_sweep(tmp_path, capsys, value):
+    """--range with nan or inf gave "cannot convert float NaN to integer" or OverflowError tracebacks, and a step of
+    1e-12 numpy's MemoryError (655 TiB); now one line naming --range, status 2, no CSV."""
+    out = tmp_path / "arms.csv"
+    argv = ["moment-arms", "--muscle", "gluteus_medius_r", "--coordinate", "hip_flexion_r", f"--range={value}"]
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and "--range" in err and repr(value) in err
+    assert not out.exists()
+
+
 def test_moment_arms_command_gives_the_length_gradient(tmp_path, tlem_model):
     """The CSV's moment arms are -dL/dq of the generic model's element lengths (central differences here)."""
     import tlem

@@ -123,3 +123,29 @@ def test_cli_writes_csv_and_png(tmp_path):
         main(["strength", "--coordinate", "knee_angle_r", "--tendon-lengthening", "femoral=0.05", "--out", str(out)])
         == 2
     )
+
+
+@pytest.mark.parametrize(
+    "option, value, units",
+    [
+        ("--step", "0", "degrees"),
+        ("--step", "-2", "degrees"),
+        ("--step", "nan", "degrees"),
+        ("--step", "inf", "degrees"),
+        ("--sigma", "nan", "N/cm²"),
+        ("--sigma", "0", "N/cm²"),
+    ],
+)
+def test_a_step_or_tension_that_is_not_a_positive_number_is_an_option_error(tmp_path, capsys, option, value, units):
+    """`--step 0` gave numpy's "Maximum allowed size exceeded" traceback, -2 "argmax of an empty sequence", nan
+    "arange: cannot compute length"; `--sigma nan` passed its `<= 0` check. Now argparse's one line, status 2."""
+    from tlem.cli import main
+
+    out = tmp_path / "st"
+    with pytest.raises(SystemExit) as stop:
+        main(["strength", "--coordinate", "knee_angle_r", option, value, "--out", str(out)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert f"argument {option}: must be a positive finite number of {units}, got {value!r}" in err
+    assert not out.exists()

@@ -12,6 +12,8 @@ import numpy as np
 
 from tlem.errors import TlemError
 
+MAX_RANGE_ANGLES = 100_000  # --range: more angles than a curve needs (0.001 deg steps over 100 deg)
+
 
 def parse_range(text: str) -> np.ndarray:
     """``START:STOP[:STEP]`` in degrees (STOP included; default step 1) -> angles in degrees."""
@@ -20,11 +22,13 @@ def parse_range(text: str) -> np.ndarray:
         values = [float(p) for p in parts]
     except ValueError:
         raise TlemError(f"--range expects START:STOP[:STEP] in degrees, got {text!r}") from None
-    if len(values) not in (2, 3) or (len(values) == 3 and values[2] <= 0):
-        raise TlemError(f"--range expects START:STOP[:STEP] with a positive step, got {text!r}")
+    if len(values) not in (2, 3) or not all(np.isfinite(values)) or (len(values) == 3 and values[2] <= 0):
+        raise TlemError(f"--range expects START:STOP[:STEP] in degrees, finite, with a positive step, got {text!r}")
     start, stop = values[:2]
     step = values[2] if len(values) == 3 else 1.0
     n = int(np.floor(abs(stop - start) / step + 1e-9)) + 1
+    if n > MAX_RANGE_ANGLES:  # a step of 1e-12 asked numpy for 655 TiB
+        raise TlemError(f"--range {text!r} gives {n:,} angles, more than {MAX_RANGE_ANGLES:,}: take a larger step")
     return start + np.sign(stop - start or 1.0) * step * np.arange(n)
 
 

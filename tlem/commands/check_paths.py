@@ -6,6 +6,7 @@ from __future__ import annotations
 # parser at start, and that should not load pinocchio, numba or matplotlib (`tlem --help`).
 import json
 
+from tlem.commands.options import positive_number
 from tlem.errors import TlemError
 
 
@@ -55,10 +56,6 @@ def run_bones(args) -> int:
     import tlem
     from tlem.analyses import bone_clearance as bc  # inside: loads coal, pinocchio and the meshes
 
-    if args.threshold <= 0:
-        raise TlemError(f"--threshold must be a positive depth in mm, got {args.threshold:g}")
-    if args.step is not None and args.step <= 0:
-        raise TlemError(f"--step must be positive, got {args.step:g}")
     if args.every < 1:
         raise TlemError(f"--every must be a positive number of frames, got {args.every}")
     sides = SIDES[args.side]
@@ -176,7 +173,12 @@ def register(subparsers) -> None:
         description="Sweep every coordinate over its range and report muscle paths that give "
         "NaN, jump, or pass inside their wrapping surface (exit status 1 if any).",
     )
-    parser.add_argument("--step", type=float, default=None, help="sweep step in degrees (default 1; with --bones 15)")
+    parser.add_argument(
+        "--step",
+        type=positive_number("degrees"),
+        default=None,
+        help="sweep step in degrees, a positive number (default 1; with --bones 15)",
+    )
     parser.add_argument("--json", action="store_true", help="print the problems as JSON")
     parser.add_argument(
         "--bones",
@@ -201,7 +203,7 @@ def register(subparsers) -> None:
     )
     parser.add_argument(
         "--threshold",
-        type=float,
+        type=positive_number("mm"),
         default=3.0,
         help="with --bones: depth in mm below which a path is not reported (default %(default)s)",
     )

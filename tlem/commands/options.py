@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
+import math
+from collections.abc import Callable
+
 import numpy as np
 
 from tlem.errors import TlemError
@@ -22,6 +26,23 @@ def marker_weights(items) -> dict[str, float]:
             raise TlemError(f"--weight expects MARKER=W with W a number >= 0 (0 leaves the marker out), got {item!r}")
         out[name] = weight
     return out
+
+
+def positive_number(units: str) -> Callable[[str], float]:
+    """An argparse ``type``: a positive finite number in ``units`` (a sweep's step, a tension, a depth). 0, a negative
+    number, nan or inf is the option's one-line error, exit status 2, before any computation (a step of 0 gave numpy's
+    "Maximum allowed size exceeded" traceback, a negative one swept nothing and reported no problems)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and value > 0):
+            raise argparse.ArgumentTypeError(f"must be a positive finite number of {units}, got {text!r}")
+        return value
+
+    return parse
 
 
 def plural(count: int, word: str, many: str | None = None) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 # parser at start, and that should not load pinocchio, numba or matplotlib (`tlem --help`).
 from pathlib import Path
 
-from tlem.commands.options import add_output_options, output_folder
+from tlem.commands.options import add_output_options, output_folder, positive_number
 from tlem.errors import TlemError
 
 RIGHT_AXES = ("hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r", "ankle_angle_r", "subtalar_angle_r")
@@ -64,8 +64,6 @@ def run(args) -> int:
     if not out.parent.exists():
         raise TlemError("the parent folder does not exist", out.parent)
     output_folder(args)  # before the computation
-    if args.sigma <= 0:
-        raise TlemError(f"--sigma must be positive, got {args.sigma}")
     lengthening = parse_lengthening(args.tendon_lengthening)
     at = parse_at(args.at)
     model = tlem.load_model(mass=args.mass, height=args.height)
@@ -132,7 +130,7 @@ def register(subparsers) -> None:
     parser.add_argument("--coordinate", help="one coordinate, e.g. knee_angle_r (default: the six right-leg axes)")
     parser.add_argument(
         "--sigma",
-        type=float,
+        type=positive_number("N/cm²"),
         default=DEFAULT_SIGMA_N_CM2,
         help="specific tension in N/cm² (default %(default)s: thesis ch. 4.2.2, the value its maximal isometric "
         "moments were compared with; `tlem run` uses 45 N/cm², thesis ch. 5.2.4, the value of the gait "
@@ -149,7 +147,9 @@ def register(subparsers) -> None:
         metavar="COORD=DEG",
         help="posture of another joint (default: thesis ch. 4 Figure 2 conditions); repeatable",
     )
-    parser.add_argument("--step", type=float, default=2.0, help="angle step in degrees (default %(default)s)")
+    parser.add_argument(
+        "--step", type=positive_number("degrees"), default=2.0, help="angle step in degrees (default %(default)s)"
+    )
     parser.add_argument(
         "--contributions", type=float, metavar="DEG", help="also write each element's share at this angle"
     )
