@@ -196,3 +196,20 @@ def test_all_zero_ground_reactions_name_the_mot(tmp_path, capsys):
     )
     assert err.startswith(f"tlem run: error: {mot}: the ground reactions are 0 N at most in every sample"), err
     assert "no foot loads a plate" in err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("command", ["run", "inspect"])
+def test_grf_file_with_a_c3d_trial_is_refused_before_the_run(tmp_path, capsys, command):
+    """--grf FILE with a .c3d trial was left unread (the plates' results, the file recorded as an input)."""
+    from pathlib import Path
+
+    import tlem
+
+    c3d = Path(tlem.__file__).parent / "data" / "examples" / "c3dorg-sample03" / "gait-pig.c3d"
+    mot = _subject01() / "subject01_walk1_grf.mot"
+    argv = [command, str(c3d), "--grf", str(mot)]
+    if command == "run":
+        argv += ["--mass", "64", "--time", "0.5:1.5", "--plots", "none", "--out", str(tmp_path / "g")]
+    err = one_error(capsys, argv)
+    assert f"{c3d}: --grf {mot}: a .c3d trial carries its own force plates" in err, err
+    assert "goes with a .trc trial only" in err and not (tmp_path / "g").exists()

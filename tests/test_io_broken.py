@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shutil
 import struct
 import warnings
 from pathlib import Path
@@ -333,3 +334,31 @@ def test_external_loads_naming_a_missing_datafile(tmp_path):
     # the datafile present: --grf loads.xml reads the ground reactions through it
     (tmp_path / "gone_grf.mot").write_bytes((S01 / "subject01_walk1_grf.mot").read_bytes())
     assert len(read_trial(trc, grf=loads).plates) == 2
+
+
+@pytest.mark.parametrize(
+    "trial, given, reason",
+    [
+        ("gait-pig.c3d", {"grf": "walk_grf.mot"}, "a .c3d trial carries its own force plates"),
+        ("gait-pig.c3d", {"loads": "walk_grf.xml"}, "a .c3d trial carries its own force plates"),
+        ("walk.csv", {"grf": "walk_grf.mot"}, "a .csv trial carries its own ground reactions"),
+        ("walk_grf.mot", {"grf": "other_grf.mot"}, "the trial given is a ground-reaction table itself"),
+    ],
+)
+def test_a_ground_reaction_file_the_trial_cannot_use_is_refused(tmp_path, trial, given, reason):
+    """`tlem run gait-pig.c3d --grf subject01_walk1_grf.mot` ran on the c3d's plates, its contact forces byte for
+    byte those of the run without --grf, while summary.json listed the .mot as an input: --grf FILE is a .trc
+    trial's ground reactions (docs/io.md, the option's help), and read_trial now refuses it for another kind."""
+    shutil.copy(EX / "c3dorg-sample03" / "gait-pig.c3d", tmp_path / "gait-pig.c3d")
+    for name in ("walk_grf.mot", "other_grf.mot"):
+        shutil.copy(S01 / "subject01_walk1_grf.mot", tmp_path / name)
+    shutil.copy(S01 / "subject01_walk1_grf.xml", tmp_path / "walk_grf.xml")
+    (tmp_path / "walk.csv").write_text("# tlem-csv 1\n# length_unit: mm\ntime,A:x,A:y,A:z\n0,1,2,3\n0.01,1,2,3\n")
+    kw = {k: tmp_path / v for k, v in given.items()}
+    with pytest.raises(TlemError) as info:
+        read_trial(tmp_path / trial, **kw)
+    option, value = next(iter(kw.items()))
+    assert str(info.value).startswith(f"{tmp_path / trial}: --{option} {value}: {reason}"), str(info.value)
+    # with a .trc the same file is read as its ground reactions
+    shutil.copy(S01 / "subject01_walk1.trc", tmp_path / "elsewhere.trc")
+    assert len(read_trial(tmp_path / "elsewhere.trc", grf=tmp_path / "walk_grf.mot").plates) == 2

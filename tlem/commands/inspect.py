@@ -18,8 +18,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "their peak vertical force, stance phases and cycles per side, and gaps.",
     )
     p.add_argument("file", help="the gait file")
-    p.add_argument("--grf", help="ground-reaction .mot for a .trc (default: <stem>_grf.mot if present)")
-    p.add_argument("--loads", help="ExternalLoads .xml mapping the .mot columns to feet (default: same stem)")
+    p.add_argument(
+        "--grf",
+        help="ground-reaction .mot for a .trc (default: <stem>_grf.mot if present; refused for another kind of "
+        "file, which carries its own or is one)",
+    )
+    p.add_argument(
+        "--loads",
+        help="ExternalLoads .xml mapping the .mot columns to feet (default: same stem); for a .trc, .mot or .sto",
+    )
     p.add_argument("--vertical", help="the lab's up axis, e.g. z or +y (default: from the plates)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run)

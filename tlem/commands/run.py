@@ -367,7 +367,8 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--grf",
         metavar="FILE|auto|plates|predict",
-        help="ground reactions (.mot) if not beside the trial; 'auto' (default): the plates where they "
+        help="a .trc trial's ground reactions (.mot, or an ExternalLoads .xml naming one) if not beside it; "
+        "refused for a .c3d or .csv trial, which carries its own; 'auto' (default): the plates where they "
         "carry a foot, predicted from the motion where a foot stands off them (contact actuators "
         "under the feet in the load sharing); 'plates': the plates alone; 'predict': predicted in "
         "every frame (the trial's plates only compared)",

@@ -29,6 +29,35 @@ def _datafile(loads: Path) -> Path:
     return datafile
 
 
+# why a ground-reaction file given beside a trial (--grf, --loads) cannot be used with it, by the trial's kind
+_OWN_GROUND_REACTIONS = {
+    ".c3d": "a .c3d trial carries its own force plates",
+    ".csv": "a .csv trial carries its own ground reactions (its force columns)",
+    ".mot": "the trial given is a ground-reaction table itself",
+    ".sto": "the trial given is a ground-reaction table itself",
+    ".xml": "the trial given is an ExternalLoads file itself (its datafile is read)",
+}
+
+
+def _check_ground_reaction_files(path: Path, grf, loads) -> None:
+    """``grf`` goes with a ``.trc`` only, ``loads`` with a ``.trc``, ``.mot`` or ``.sto``: given with another kind
+    of trial it was silently left unread (a .c3d run with --grf FILE gave the plates' results, while summary.json
+    recorded the file as an input)."""
+    ext = path.suffix.lower()
+    if grf is not None and ext in _OWN_GROUND_REACTIONS:
+        raise TlemError(
+            f"--grf {grf}: {_OWN_GROUND_REACTIONS[ext]}; a ground-reaction file goes with a .trc trial only "
+            "(leave --grf FILE out)",
+            path,
+        )
+    if loads is not None and ext in (".c3d", ".csv", ".xml"):
+        raise TlemError(
+            f"--loads {loads}: {_OWN_GROUND_REACTIONS[ext]}; an ExternalLoads file goes with a .trc trial or a "
+            ".mot/.sto table only (leave --loads out)",
+            path,
+        )
+
+
 def read_trial(
     path: str | Path,
     *,
@@ -46,10 +75,11 @@ def read_trial(
         to it when present); ``.mot``/``.sto`` (ground reactions only); an ExternalLoads ``.xml``
         (reads its ``datafile``); ``.csv`` (the tlem layout).
     grf:
-        Ground-reaction ``.mot`` for a ``.trc``.
+        Ground-reaction ``.mot`` (or an ExternalLoads ``.xml`` naming one) for a ``.trc``; refused for the other
+        kinds, which carry their own ground reactions (a ``.c3d``'s force plates) or are them.
     loads:
         ExternalLoads ``.xml`` mapping the ``.mot`` columns to feet; found next to the ``.mot``
-        (same stem) when not given.
+        (same stem) when not given. For a ``.trc``, ``.mot`` or ``.sto``.
     kinetics:
         Raise TlemError if the trial has no force plates / ground reactions.
     options:
@@ -77,6 +107,7 @@ def read_trial(
     if path.is_dir():
         raise TlemError("is a directory, not a file", path)
     ext = path.suffix.lower()
+    _check_ground_reaction_files(path, grf, loads)
     found = []
     if ext == ".c3d":
         trial = read_c3d(path, **options)
