@@ -690,3 +690,19 @@ def test_the_report_says_which_cohort_plots_were_drawn(tmp_path, capsys):
     (tmp_path / "cohort" / "session.png").write_bytes(b"png")
     print_report(report, tmp_path, 1.0)
     assert "cohort/ (cycles.csv; mean ± SD plots session.png)" in capsys.readouterr().out
+
+
+def test_a_failed_trial_whose_folder_keeps_an_earlier_result_says_so(tmp_path):
+    """A trial that fails leaves its folder's earlier result as it is (nothing half-written replaces it); its row
+    says that the folder holds an earlier result, so that the report does not pass it off as this run's."""
+    from tlem.output.folders import MARKER
+    from tlem.pipeline.batch import TrialSpec, run_trial
+
+    out = tmp_path / "out"
+    (out / "t1").mkdir(parents=True)
+    (out / "t1" / MARKER).write_text(json.dumps({"command": "run"}))
+    row = run_trial(TrialSpec(name="t1", subject="s", trial=tmp_path / "gone.trc"), str(out))
+    assert row["status"] == "failed" and "no such file" in row["error"]
+    assert "its folder keeps an earlier result, of other inputs or settings" in row["error"]
+    fresh = run_trial(TrialSpec(name="t2", subject="s", trial=tmp_path / "gone.trc"), str(out))
+    assert fresh["status"] == "failed" and "earlier result" not in fresh["error"]

@@ -59,7 +59,7 @@ import pandas as pd
 import tlem
 from tlem.errors import TlemError
 from tlem.output import batch as batch_report
-from tlem.output.folders import forced, prepare_output, release_lock
+from tlem.output.folders import forced, is_tlem_result, prepare_output, release_lock
 from tlem.output.plotting import DEFAULT_BATCH_PLOTS, DEFAULT_PLOTS, PLOTS
 from tlem.pipeline.cluster import drawn_on, local_workers, session_client
 from tlem.pipeline.settings import RunSettings
@@ -450,6 +450,8 @@ def run_trial(spec: TrialSpec, out_root: str, plots: str = DEFAULT_BATCH_PLOTS) 
         row["error"] = batch_report.one_line(f"internal error: {type(error).__name__}: {error}")
     finally:
         release_lock(folder)  # a failed trial's lock: the worker process lives on
+    if row["status"] == "failed" and is_tlem_result(folder):  # kept, not replaced: the row must not pass it off
+        row["error"] += f" (its folder keeps an earlier result, of other inputs or settings: {spec.name}/summary.json)"
     row["seconds"] = clock.perf_counter() - started
     return row
 
