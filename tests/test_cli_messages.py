@@ -226,3 +226,22 @@ def test_grf_file_with_a_c3d_trial_is_refused_before_the_run(tmp_path, capsys, c
     err = one_error(capsys, argv)
     assert f"{c3d}: --grf {mot}: a .c3d trial carries its own force plates" in err, err
     assert "goes with a .trc trial only" in err and not (tmp_path / "g").exists()
+
+
+def test_stances_given_to_no_foot_say_why_in_the_error(tmp_path, capsys):
+    """An error stops the run before its warnings are printed: the plates' stances given to no foot say why in the
+    error itself (it had said "the warnings say why", and none were shown). The c3d.org trial with every third byte
+    of its data block set to 0xff."""
+    from pathlib import Path
+
+    import tlem
+
+    data = bytearray(
+        (Path(tlem.__file__).parent / "data" / "examples" / "c3dorg-sample03" / "gait-pig.c3d").read_bytes()
+    )
+    data[19000::3] = b"\xff" * len(data[19000::3])
+    c3d = tmp_path / "garbage.c3d"
+    c3d.write_bytes(bytes(data))
+    err = one_error(capsys, ["run", str(c3d), "--mass", "64", "--plots", "none", "--out", str(tmp_path / "o")])
+    assert "given to no foot (why: " in err and "neither foot's markers are over the plate" in err, err
+    assert not (tmp_path / "o").exists()

@@ -200,7 +200,7 @@ def prepare_motion(trial_path, *, static=None, mass=None, height=None, markerset
     t0 = clock.perf_counter()
     reactions = reactions_from_trial(trial, time)
     if not reactions and (ground == "plates" or (ground == "auto" and raw.plates)):  # plates that carry no foot
-        raise no_reactions_error(raw, mass)
+        raise no_reactions_error(raw, mass, warnings)
     with about(coordinates if coordinates is not None else trial.path):
         idr = inverse_dynamics(model, time, values, reactions, cutoff_hz=settings.coordinate_cutoff_hz,
                                progress=_ticker(bar, "inverse dynamics", time.size))
@@ -341,10 +341,10 @@ def _fitted_coordinates(trial, raw, setup, static, static_time, mass, height, ma
                        time_range), t0
 
 
-def no_reactions_error(raw, mass: float) -> TlemError:
+def no_reactions_error(raw, mass: float, warnings=()) -> TlemError:
     """Why no foot has a ground reaction, naming the file that holds the plates (the .mot, not the .trc): no
     plates; forces that are not numbers or zero in every sample; forces no human makes (units, scales); or
-    stances no foot could be given (the warnings before say why)."""
+    stances no foot could be given (why: the run's ``warnings`` on stances, which an error leaves unprinted)."""
     source = raw.metadata.get("grf_file") or raw.path
     if not raw.plates:
         return TlemError("no ground reactions on the feet: the gait run needs force plates (none in the file)", source)
@@ -362,8 +362,11 @@ def no_reactions_error(raw, mass: float) -> TlemError:
         return TlemError(f"a plate force of {peak / weight:.3g} times body weight ({mass:g} kg): no human movement "
                          f"comes near {plausibility.IMPOSSIBLE_PEAK_BW:g} (plate units, scales or calibration?), so no "
                          "stance was given a foot", source)
-    return TlemError("no ground reactions on the feet: the plates' stances could be given to no foot (the warnings "
-                     "say why: foot markers missing or far from the centres of pressure)", source)
+    why = [w for w in warnings if "stance" in w]
+    said = "; ".join(why[:3]) + (f"; and {len(why) - 3} more" if len(why) > 3 else "")
+    return TlemError("no ground reactions on the feet: the plates' stances could be given to no foot ("
+                     + (f"why: {said}" if said else "foot markers missing or far from the centres of pressure") + ")",
+                     source)
 
 
 def poorly_measured_frames(motion: Motion) -> dict:
