@@ -10,7 +10,10 @@ trial; the one batch that runs is in-process, on a trial that fails at once.
 
 from __future__ import annotations
 
+import importlib
 import json
+import pkgutil
+import sys
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
@@ -36,11 +39,18 @@ STRENGTH = ["strength", "--coordinate", "knee_angle_r", "--step", "30"]
 
 @pytest.fixture
 def no_computation(monkeypatch):
-    """Every expensive entry point of the folder-writing commands, and a batch's cluster, fail the test if called."""
+    """Every expensive entry point of the folder-writing commands, and a batch's cluster, fail the test if called.
+
+    Every tlem module is imported first, and each of its names bound to an entry point is patched as well: a module
+    first imported while the patch holds would otherwise keep the fake for the rest of the session (its ``from ...
+    import`` binds what it finds), and fail other tests' runs."""
 
     def computation_started(*args, **kwargs):
         raise AssertionError("the computation started before the output folder was checked")
 
+    for found in pkgutil.walk_packages(tlem.__path__, "tlem."):
+        if not found.name.startswith(("tlem.viewer", "tlem.__main__")):
+            importlib.import_module(found.name)
     for module, name in (
         (tlem.pipeline.gait, "run_gait"),
         (tlem.pipeline.gait, "prepare_motion"),
@@ -50,7 +60,10 @@ def no_computation(monkeypatch):
         (tlem.analyses.strength, "strength_curve"),
         (tlem.pipeline.batch, "session_client"),
     ):
-        monkeypatch.setattr(module, name, computation_started)
+        original = getattr(module, name)
+        for loaded in [m for key, m in sys.modules.items() if key.startswith("tlem")]:
+            if getattr(loaded, name, None) is original:
+                monkeypatch.setattr(loaded, name, computation_started)
     monkeypatch.setattr(tlem.pipeline.cluster, "start_worker_server", lambda: None)  # no fork server for a refusal
 
 
