@@ -156,21 +156,43 @@ def _cholesky_solve(H, r):
 
 
 @_jit
-def _dual_point(A, hinv, g, lo, up, b, lam, xu, x, r):
-    """The Lagrangian's box minimiser at ``lam``: xu = -(g + A^T lam) / h, x = clip(xu, lo, up), r = A x - b
-    (filled in place)."""
+def _columns(A):
+    """A (m, n) by columns, its zeros left out: the rows (``rows[ptr[j]:ptr[j + 1]]``, increasing) and values of
+    column j's nonzeros. A variable acts on few of the equations (a muscle on its leg's coordinates, a contact on
+    the pelvis's and its leg's): the loops below skip the zeros, and sum what is left in the dense loops' order."""
     m, n = A.shape
+    ptr = np.empty(n + 1, dtype=np.int64)
+    rows = np.empty(m * n, dtype=np.int64)
+    vals = np.empty(m * n)
+    q = 0
+    for j in range(n):
+        ptr[j] = q
+        for i in range(m):
+            if A[i, j] != 0.0:
+                rows[q] = i
+                vals[q] = A[i, j]
+                q += 1
+    ptr[n] = q
+    return ptr, rows, vals
+
+
+@_jit
+def _dual_point(ptr, rows, vals, hinv, g, lo, up, b, lam, xu, x, r):
+    """The Lagrangian's box minimiser at ``lam``: xu = -(g + A^T lam) / h, x = clip(xu, lo, up), r = A x - b
+    (filled in place; A by columns, :func:`_columns`)."""
+    n = xu.shape[0]
+    for i in range(r.shape[0]):
+        r[i] = 0.0
     for j in range(n):
         y = 0.0
-        for i in range(m):
-            y += lam[i] * A[i, j]
+        for p in range(ptr[j], ptr[j + 1]):
+            y += lam[rows[p]] * vals[p]
         xu[j] = -(g[j] + y) * hinv[j]
         x[j] = min(max(xu[j], lo[j]), up[j])
-    for i in range(m):
-        s = 0.0
-        for j in range(n):
-            s += A[i, j] * x[j]
-        r[i] = s - b[i]
+        for p in range(ptr[j], ptr[j + 1]):
+            r[rows[p]] += vals[p] * x[j]
+    for i in range(r.shape[0]):
+        r[i] -= b[i]
 
 
 @_jit
@@ -191,15 +213,17 @@ def dual_newton_kernel(A, h, g, lo, up, b, lam0, tol, max_iter):
     iterations. The sums run in plain loops (the numpy code's BLAS products may round differently)."""
     m, n = A.shape
     hinv = 1.0 / h
-    Ah = np.empty((m, n))
+    ptr, rows, vals = _columns(A)
+    valh = np.empty(vals.shape[0])  # A h^-1 by columns
+    norms = np.zeros(m)
+    for j in range(n):
+        for p in range(ptr[j], ptr[j + 1]):
+            valh[p] = vals[p] * hinv[j]
+            norms[rows[p]] += valh[p] * vals[p]
     reg = 0.0
     for i in range(m):
-        s = 0.0
-        for j in range(n):
-            Ah[i, j] = A[i, j] * hinv[j]
-            s += Ah[i, j] * A[i, j]
-        if i == 0 or s > reg:
-            reg = s
+        if i == 0 or norms[i] > reg:
+            reg = norms[i]
     reg *= 1e-10
     eps8 = 8.0 * np.finfo(np.float64).eps
     lam = lam0.copy()
@@ -211,7 +235,7 @@ def dual_newton_kernel(A, h, g, lo, up, b, lam0, tol, max_iter):
     Hm = np.empty((m, m))
     free = np.empty(n, dtype=np.int64)  # the free variables (lo < xu < up), in increasing order
     noise = np.empty(n)
-    _dual_point(A, hinv, g, lo, up, b, lam, xu, x, r)
+    _dual_point(ptr, rows, vals, hinv, g, lo, up, b, lam, xu, x, r)
     it = 0
     converged = False
     while True:
@@ -243,14 +267,18 @@ def dual_newton_kernel(A, h, g, lo, up, b, lam0, tol, max_iter):
             break
         it += 1
         nfree = _free_set(xu, lo, up, free)
+        for i in range(m):  # H = A_free h^-1 A_free^T: each entry summed over the free variables in order
+            for k in range(m):
+                Hm[i, k] = 0.0
+        for q in range(nfree):
+            j = free[q]
+            for p in range(ptr[j], ptr[j + 1]):
+                i, a = rows[p], valh[p]
+                for p2 in range(p, ptr[j + 1]):
+                    Hm[i, rows[p2]] += a * vals[p2]
         for i in range(m):
-            for k in range(i, m):
-                s = 0.0
-                for q in range(nfree):
-                    j = free[q]
-                    s += Ah[i, j] * A[k, j]
-                Hm[i, k] = s
-                Hm[k, i] = s
+            for k in range(i + 1, m):
+                Hm[k, i] = Hm[i, k]
             Hm[i, i] += reg
         d, ok = _cholesky_solve(Hm, r)
         if not ok:
@@ -260,8 +288,8 @@ def dual_newton_kernel(A, h, g, lo, up, b, lam0, tol, max_iter):
             slope += r[i] * d[i]
         for j in range(n):
             y = 0.0
-            for i in range(m):
-                y += d[i] * A[i, j]
+            for p in range(ptr[j], ptr[j + 1]):
+                y += d[rows[p]] * vals[p]
             s_[j] = y
             c[j] = y * hinv[j]
         t = line_search_kernel(xu, c, s_, slope, lo, up)
@@ -269,5 +297,5 @@ def dual_newton_kernel(A, h, g, lo, up, b, lam0, tol, max_iter):
             break  # no ascent possible: fall back
         for i in range(m):
             lam[i] = lam[i] + t * d[i]
-        _dual_point(A, hinv, g, lo, up, b, lam, xu, x, r)
+        _dual_point(ptr, rows, vals, hinv, g, lo, up, b, lam, xu, x, r)
     return x, lam, converged, it

@@ -288,10 +288,9 @@ class ContactPoints:
             vel6[sel] = pin.getVelocity(model, data, int(j), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).vector
         r = np.einsum("nij,nj->ni", R, self.local)  # joint origin -> point, world
         pos = t + r
-        # linear velocity of the point: v_o + w x r;  J_p = J_lin - [r]x J_ang
-        vel = vel6[:, :3] + np.cross(vel6[:, 3:], r)
-        Jl, Ja = J6[:, :3], J6[:, 3:]
-        Jp = Jl - np.cross(r[:, :, None], Ja, axis=1)
+        # linear velocity of the point: v_o + w x r = v_o - r x w;  J_p = J_lin - [r]x J_ang
+        vel = vel6[:, :3] - _cross_rows(r, vel6[:, 3:, None])[:, :, 0]
+        Jp = J6[:, :3] - _cross_rows(r, J6[:, 3:])
         return pos, vel, Jp
 
     def frame(self, data, q, v) -> ContactFrame:
@@ -330,6 +329,13 @@ class ContactPoints:
         """:meth:`frame` for every row of Q (nf, nq) and V (nf, nv), all held at once (~57 kB a frame for 46 points
         on 21 velocities): for a short trial; a long one asks for a frame's at a time (:meth:`frame`)."""
         return [self.frame(data, q, v) for q, v in zip(np.asarray(Q, float), np.asarray(V, float), strict=False)]
+
+
+def _cross_rows(r, J):
+    """r (n, 3) x J (n, 3, m) along axis 1 -> (n, 3, m), by components: np.cross (its axis moves and checks) was a
+    third of a frame's contact rows."""
+    rx, ry, rz = r[:, 0, None], r[:, 1, None], r[:, 2, None]
+    return np.stack([ry * J[:, 2] - rz * J[:, 1], rz * J[:, 0] - rx * J[:, 2], rx * J[:, 1] - ry * J[:, 0]], axis=1)
 
 
 def with_contacts(frame: ContactFrame, coords, R=None, h=None, g=None, lo=None, up=None):
