@@ -149,3 +149,29 @@ def test_a_step_or_tension_that_is_not_a_positive_number_is_an_option_error(tmp_
     assert err.count("\n") == 1 and "Traceback" not in err
     assert f"argument {option}: must be a positive finite number of {units}, got {value!r}" in err
     assert not out.exists()
+
+
+def test_a_trunk_coordinate_has_its_own_directions(tmp_path, capsys):
+    """`tlem strength --coordinate lumbar_extension` was a KeyError traceback (the words of a coordinate's directions
+    were looked up with its last two letters cut, a side it does not have). The trunk's directions follow the
+    skeleton's axes: lumbar_extension positive moves the trunk's long axis backwards (extension)."""
+    import pinocchio as pin
+
+    import tlem
+    from tlem.analyses.strength import direction_words
+    from tlem.cli import main
+
+    model = tlem.load_model()
+    pm = model.pin_model
+    data = pm.createData()
+    q = pin.neutral(pm)
+    q[pm.joints[pm.getJointId("lumbar_extension")].idx_q] = 0.2
+    pin.forwardKinematics(pm, data, q)
+    assert (data.oMi[pm.getJointId("lumbar_rotation")].rotation @ [0.0, 1.0, 0.0])[0] < -0.1  # upwards -> backwards
+    assert direction_words("lumbar_extension") == ("extension", "flexion")
+    assert direction_words("knee_angle_r") == direction_words("knee_angle_l") == ("flexion", "extension")
+    out = tmp_path / "trunk"
+    assert main(["strength", "--coordinate", "lumbar_extension", "--step", "30", "--out", str(out)]) == 0
+    header = (out / "strength_lumbar_extension.csv").read_text().splitlines()[0]
+    assert "(extension / flexion = pos / neg)" in header
+    assert "lumbar_extension   extension" in capsys.readouterr().out

@@ -32,7 +32,21 @@ LABELS = {
     "knee_angle": ("flexion", "extension"),
     "ankle_angle": ("dorsiflexion", "plantar flexion"),
     "subtalar_angle": ("inversion", "eversion"),
+    # the trunk on the pelvis (tlem.model.skeleton: flexion axis z, then x, then y, as the right hip's)
+    "lumbar_extension": ("extension", "flexion"),
+    "lumbar_bending": ("bending to the right", "bending to the left"),
+    "lumbar_rotation": ("rotation to the left", "rotation to the right"),
 }
+
+
+def without_side(coordinate: str) -> str:
+    """``hip_flexion_r`` -> ``hip_flexion``; a coordinate of no side (``lumbar_extension``) as it is."""
+    return coordinate[:-2] if coordinate.endswith(("_r", "_l")) else coordinate
+
+
+def direction_words(coordinate: str) -> tuple[str, str]:
+    """The words of a coordinate's positive and negative directions (:data:`LABELS`), with or without its side."""
+    return LABELS[without_side(coordinate)]
 
 DEFAULT_POSTURES = {
     "hip_flexion": {},
@@ -46,7 +60,7 @@ DEFAULT_SIGMA_N_CM2 = DEFAULT_STRENGTH_SIGMA_N_CM2  # thesis ch. 4.2.2 (tlem.mod
 
 
 def default_posture(coordinate: str) -> dict[str, float]:
-    base, side = coordinate[:-2], coordinate[-1]
+    base, side = without_side(coordinate), coordinate[-1]
     return {f"{k}_{side}": v for k, v in DEFAULT_POSTURES.get(base, {}).items()}
 
 

@@ -38,9 +38,9 @@ def headline(curve) -> str:
     """One line per coordinate: the active peaks and their angles (the passive elements' force, which
     grows without bound at the end of the range, is not the muscles' strength); passive named where it
     makes the total over twice the active peak (a flag for the eye, not a physiological limit)."""
-    from tlem.analyses.strength import LABELS  # inside: the module loads muscles/pinocchio (see the top)
+    from tlem.analyses.strength import direction_words  # inside: the module loads muscles/pinocchio (see the top)
 
-    lab = LABELS[curve.coordinate[:-2]]
+    lab = direction_words(curve.coordinate)
     parts = []
     for d, word in (("pos", lab[0]), ("neg", lab[1])):
         value, angle = curve.peak(f"{d}_active")
