@@ -194,3 +194,30 @@ def test_moment_arms_command_gives_the_length_gradient(tmp_path, tlem_model):
         fd = -(lengths[0] - lengths[1]) / (2 * h)
         np.testing.assert_allclose(row[1:], fd, atol=2e-6)  # the CSV's 6 decimals (1e-6 m) and the FD error
         assert np.abs(row[1:]).max() > 0.01  # gluteus medius: centimetres, not zeros
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--at", "hip_flexion_r=30"], "--at hip_flexion_r: that is the coordinate the curve sweeps"),
+        (["--plot", "arms.jpg"], "the plot is written as PNG"),
+    ],
+)
+def test_moment_arms_refuses_what_it_would_not_do(tmp_path, capsys, monkeypatch, extra, words):
+    """An --at on the swept coordinate was written into the CSV's header and ignored; a --plot named .jpg received PNG
+    bytes. Both are one line now, status 2, no file."""
+    monkeypatch.chdir(tmp_path)
+    argv = ["moment-arms", "--muscle", "gluteus_medius_r", "--coordinate", "hip_flexion_r", "--range", "0:10"]
+    assert main([*argv, *extra, "--out", "arms.csv"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and words in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+def test_strength_refuses_an_at_on_the_swept_coordinate(tmp_path, capsys):
+    out = tmp_path / "s"
+    argv = ["strength", "--coordinate", "knee_angle_r", "--at", "knee_angle_r=30", "--step", "30", "--out", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--at knee_angle_r: that is the coordinate the curve sweeps" in err, err
+    assert not out.exists()

@@ -111,3 +111,13 @@ def test_unknown_warm_start_is_a_clear_error(subject01):
     model, placement, _, _ = subject01
     with pytest.raises(TlemError, match="warm_start"):
         InverseKinematics(model, placement, warm_start="zero")
+
+
+def test_a_negative_limit_margin_is_refused_in_degrees(subject01):
+    """The margin is given in degrees (`tlem ik --limit-margin`, RunSettings.ik_limit_margin_deg): the refusal says
+    the value in degrees, not the radians it is held in (it said -0.349... for -20)."""
+    from tlem.errors import TlemError
+
+    model, placement, _, _ = subject01
+    with pytest.raises(TlemError, match=r"non-negative angle, not -20 deg$"):
+        InverseKinematics(model, placement, limit_margin=np.radians(-20.0))

@@ -91,6 +91,8 @@ def moment_arm_curve(
     column = check_coordinate(model, coordinate)
     index = select_elements(model, muscle)
     at = dict(at or {})
+    if coordinate in at:  # it is swept: a fixed value would be overwritten unseen
+        raise TlemError(f"--at {coordinate}: that is the coordinate the curve sweeps; --at fixes the others")
     for name in at:
         check_coordinate(model, name)
         check_in_range(model, name, at[name], "--at")

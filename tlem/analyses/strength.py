@@ -21,6 +21,7 @@ import numpy as np
 
 from muscles.hill import N_PER_CM2, muscle_forces
 from tlem.analyses.moment_arms import check_coordinate
+from tlem.errors import TlemError
 from tlem.model.defaults import DEFAULT_STRENGTH_SIGMA_N_CM2
 
 # thesis ch. 4 Figure 2 caption: postures of the non-varying joints (degrees), per swept joint.
@@ -110,9 +111,10 @@ def strength_curve(
     the thesis's (mtu strain, PEsh 4, PExm 0.4), the default of ``RunSettings``.
     """
     column = check_coordinate(model, coordinate)
+    if coordinate in (at or {}):  # it is swept: a fixed value would be dropped unseen
+        raise TlemError(f"--at {coordinate}: that is the coordinate the curve sweeps; --at fixes the others")
     posture = default_posture(coordinate)
     posture.update(at or {})
-    posture.pop(coordinate, None)
     for name in posture:
         check_coordinate(model, name)
     mu = muscles if muscles is not None else model.muscles

@@ -19,6 +19,8 @@ def run(args) -> int:
     if not out.parent.exists():
         raise TlemError("the output folder does not exist", out.parent)
     plot = Path(args.plot) if args.plot else None
+    if plot is not None and plot.suffix.lower() != ".png":  # matplotlib would write PNG bytes into a .jpg
+        raise TlemError("the plot is written as PNG: give a file name ending in .png", plot)
     if plot is not None and not plot.parent.exists():
         raise TlemError("the plot's folder does not exist", plot.parent)
     output_file(args, out)  # before the computation: never over a file tlem did not write

@@ -163,7 +163,7 @@ class InverseKinematics:
         self.local = np.asarray(placement.positions, float)
         self.weights = np.asarray(placement.weights, float)
         if not (np.isfinite(limit_margin) and limit_margin >= 0):
-            raise TlemError(f"the limit margin must be a non-negative angle, not {limit_margin}")
+            raise TlemError(f"the limit margin must be a non-negative angle, not {np.degrees(limit_margin):g} deg")
         self.limit_margin = float(limit_margin)
         self.lower = self.pm.lowerPositionLimit[7:].copy() - limit_margin
         self.upper = self.pm.upperPositionLimit[7:].copy() + limit_margin
