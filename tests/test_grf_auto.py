@@ -257,3 +257,24 @@ def test_the_c3d_org_trials_off_plate_stances_are_predicted_and_its_residuals_ju
     assert "pelvis residual" not in " ".join(r.summary["verdict"]["lines"])
     contact = [w for w in r.summary["warnings"] if w.startswith("joint contact forces above")]
     assert contact and "(where a segment is not measured)" in contact[0]
+
+
+def test_each_cycle_says_what_carried_its_stance(sample03_auto):
+    """summary.json's cycles say what carried each stance (``stance_reactions``): the plates ("measured"), the
+    contacts ("predicted"), or both; None where nothing carried it all (``stance_on_plates``, an older name, is True
+    for a predicted stance too). The c3d.org trial's right cycle and first left one are on the plates; its second
+    left one runs into the frames whose pelvis has no markers."""
+    from tlem.io.trial import Cycle
+    from tlem.pipeline.gait_summary import stance_reactions
+
+    cycles = sample03_auto.summary["trial"]["cycles"]
+    assert [c["stance_reactions"] for c in cycles["r"]] == ["measured"]
+    assert [c["stance_reactions"] for c in cycles["l"]] == ["measured", None]
+    time = np.linspace(0.0, 1.0, 11)
+    cycle = Cycle(side="right", start=0.1, end=0.9, foot_off=0.5, source="file", stance_on_plates=True)
+    predicted = np.zeros(11, bool)
+    assert stance_reactions(cycle, time, None) == stance_reactions(cycle, time, predicted) == "measured"
+    predicted[3] = True
+    assert stance_reactions(cycle, time, predicted) == "measured and predicted"
+    predicted[1:6] = True
+    assert stance_reactions(cycle, time, predicted) == "predicted"

@@ -310,8 +310,9 @@ def auto_words(ground: dict, frames: int) -> str:
     counts = {s_: sum(v) for s_, v in ground["predicted_frames"].items()}
     if all(c == frames for c in counts.values()):
         return (
-            "ground reactions: no plate carries a foot in the analysed window, so --grf auto (the default) "
-            "predicts them from the motion in every frame (ground_reactions.mot, summary.json)"
+            "ground reactions: no plate carries a foot in the analysed window (a .trc trial's plates are read from "
+            "its <name>_grf.mot beside it, or --grf FILE), so --grf auto (the default) predicts them from the motion "
+            "in every frame (ground_reactions.mot, summary.json)"
         )
     off = ground.get("unmeasured_stance_frames", {})
     return (

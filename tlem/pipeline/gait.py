@@ -297,7 +297,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
         "load_sharing": {**shared.summary, "lead_in": lead_in or gait_summary.NO_LEAD_IN},
         "model": gait_summary.model_section(model, n_el),
         "scaling": motion.scaling_report,
-        "trial": gait_summary.trial_section(trial, time, dt, cycles),
+        "trial": gait_summary.trial_section(trial, time, dt, cycles, ground_summary.get("predicted_frames")),
         "timing": timing | {"total": {"seconds": total, "frames": int(n), "frames_per_second": n / total}},
         "verdict": verdict,
         "peak_contact_force_bw": peaks,

@@ -75,8 +75,23 @@ def model_section(model: TlemModel, elements: int) -> dict:
     )
 
 
-def trial_section(trial, time: np.ndarray, dt: float, cycles: dict) -> dict:
-    """The frames analysed (s), the lab-to-model rotation, the preparation and each side's cycles (s)."""
+def stance_reactions(cycle, time, predicted) -> str | None:
+    """What carried a cycle's stance (strike to foot off): "measured" (the plates), "predicted", "measured and
+    predicted"; None where nothing carried all of it (``stance_on_plates`` False). ``predicted`` (n,) bool: the
+    frames of that side the run predicted (summary ``ground_reactions.predicted_frames``), None: none."""
+    if not cycle.stance_on_plates:
+        return None
+    inside = (time >= cycle.start) & (time <= (cycle.foot_off if cycle.foot_off is not None else cycle.end))
+    flags = np.zeros(time.size, bool) if predicted is None else np.asarray(predicted, bool)
+    if not flags[inside].any():
+        return "measured"
+    return "predicted" if flags[inside].all() else "measured and predicted"
+
+
+def trial_section(trial, time: np.ndarray, dt: float, cycles: dict, predicted: dict | None = None) -> dict:
+    """The frames analysed (s), the lab-to-model rotation, the preparation and each side's cycles (s), with what
+    carried each one's stance (:func:`stance_reactions`; ``predicted``: per side the frames predicted)."""
+    predicted = predicted or {}
     return {
         "frames": int(time.size),
         "start_s": float(time[0]),
@@ -91,7 +106,9 @@ def trial_section(trial, time: np.ndarray, dt: float, cycles: dict) -> dict:
                     "end_s": c.end,
                     "foot_off_s": c.foot_off,
                     "source": c.source,
+                    # the name is older than predicted reactions: True where any reaction carried the stance
                     "stance_on_plates": c.stance_on_plates,
+                    "stance_reactions": stance_reactions(c, time, predicted.get(s)),
                 }
                 for c in cycles[s]
             ]
