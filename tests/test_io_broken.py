@@ -362,3 +362,14 @@ def test_a_ground_reaction_file_the_trial_cannot_use_is_refused(tmp_path, trial,
     # with a .trc the same file is read as its ground reactions
     shutil.copy(S01 / "subject01_walk1.trc", tmp_path / "elsewhere.trc")
     assert len(read_trial(tmp_path / "elsewhere.trc", grf=tmp_path / "walk_grf.mot").plates) == 2
+
+
+def test_a_loads_file_that_is_not_there_is_refused(tmp_path):
+    """`tlem inspect walk.trc --loads nosuch.xml` read on (exit 0) where no ground-reaction table sat beside the
+    trial: the missing --loads file is an error now, naming it."""
+    from tlem.io import read_trial
+
+    shutil.copy(EX / "opensim-subject01" / "subject01_walk1.trc", tmp_path / "walk.trc")
+    with pytest.raises(TlemError, match="no such file") as error:
+        read_trial(tmp_path / "walk.trc", loads=tmp_path / "nosuch.xml")
+    assert "nosuch.xml" in str(error.value)

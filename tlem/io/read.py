@@ -56,6 +56,8 @@ def _check_ground_reaction_files(path: Path, grf, loads) -> None:
             ".mot/.sto table only (leave --loads out)",
             path,
         )
+    if loads is not None and not Path(loads).is_file():  # else unread where no ground-reaction table is found
+        raise TlemError("no such file (--loads)", loads)
 
 
 def read_trial(
