@@ -89,3 +89,17 @@ def test_a_bad_window_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert status == 2 and len(err.splitlines()) == 1 and "--time expects START:STOP" in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_downward_vertical_is_an_option_value():
+    """`tlem inspect --vertical -y` (the help's sign) was taken by argparse for an option; it is the value now, as
+    `--vertical=-y` was, while a following option stays an option."""
+    args = build_parser().parse_args(join_negative_values(["inspect", "t.trc", "--vertical", "-y"]))
+    assert args.vertical == "-y"
+    assert join_negative_values(["inspect", "t.trc", "--vertical", "-y", "--json"])[-2:] == ["--vertical=-y", "--json"]
+    assert join_negative_values(["inspect", "t.trc", "--vertical", "--json"]) == [
+        "inspect",
+        "t.trc",
+        "--vertical",
+        "--json",
+    ]

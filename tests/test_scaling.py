@@ -393,3 +393,17 @@ def test_a_frame_without_markers_is_skipped_without_numpy_noise():
         report = scale_model(empty, 70.0, 1.75).report
     assert report["static_frames_used"] == 5
     np.testing.assert_allclose(report["factors"]["femur"], factors["femur"], rtol=5e-4)
+
+
+def test_a_file_that_is_no_model_says_so(tmp_path):
+    """`tlem.load_model("static.trc")` said "cannot read the scaled model: Expecting value: line 1 column 1": a file
+    of another kind given where a scaled model goes is now called that, whether text (a trial) or binary (a C3D)."""
+    import tlem
+    from tlem.errors import TlemError
+
+    trc, c3d = tmp_path / "static.trc", tmp_path / "walk.c3d"
+    trc.write_text("PathFileType\t4\t(X/Y/Z)\tstatic.trc\n")
+    c3d.write_bytes(bytes([0x02, 0x50, 0xFF, 0xFE, 0x00, 0x9C]))
+    for path, words in ((trc, "not JSON"), (c3d, "not text")):
+        with pytest.raises(TlemError, match=f"not a scaled model .*: {words}"):
+            tlem.load_model(path)

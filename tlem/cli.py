@@ -26,8 +26,13 @@ from tlem.output import folders
 
 # options whose values may start with "-" (a negative START): `--time -5:-1` is joined into `--time=-5:-1`
 # before argparse sees it, which would take "-5:-1" for an option
-NEGATIVE_VALUE_OPTIONS = ("--time", "--range", "--static-time")
 NEGATIVE_RANGE = re.compile(r"-[0-9.]+(?:[eE][-+]?[0-9]+)?:.*")
+NEGATIVE_VALUE_OPTIONS = {
+    "--time": NEGATIVE_RANGE,
+    "--range": NEGATIVE_RANGE,
+    "--static-time": NEGATIVE_RANGE,
+    "--vertical": re.compile(r"-[xyzXYZ]"),  # `tlem inspect --vertical -y`: the lab's up axis, pointing down y
+}
 
 
 class Terminated(BaseException):
@@ -88,11 +93,13 @@ def termination_handlers():
 
 
 def join_negative_values(argv: list[str]) -> list[str]:
-    """``["--time", "-5:-1"]`` -> ``["--time=-5:-1"]`` (also ``--range``), other arguments unchanged."""
+    """``["--time", "-5:-1"]`` -> ``["--time=-5:-1"]`` (also ``--range``, ``--static-time``, and ``--vertical -y``),
+    other arguments unchanged."""
     out: list[str] = []
     i = 0
     while i < len(argv):
-        if argv[i] in NEGATIVE_VALUE_OPTIONS and i + 1 < len(argv) and NEGATIVE_RANGE.fullmatch(argv[i + 1]):
+        value = NEGATIVE_VALUE_OPTIONS.get(argv[i])
+        if value is not None and i + 1 < len(argv) and value.fullmatch(argv[i + 1]):
             out.append(f"{argv[i]}={argv[i + 1]}")
             i += 2
         else:

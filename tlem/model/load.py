@@ -59,8 +59,14 @@ def read_scaled_model(path) -> TlemModel:
         raise TlemError(f"not a scaled model: no {MODEL_FILE} (make one with `tlem scale`)", path)
     try:
         d = json.loads(file.read_text())
-    except (OSError, ValueError) as error:
-        raise TlemError(f"cannot read the scaled model: {error}", file) from None
+    except UnicodeDecodeError:
+        raise TlemError(f"not a scaled model (a {MODEL_FILE} or a `tlem scale` folder): not text", file) from None
+    except ValueError:  # not JSON: another kind of file (a trial given where a model goes?)
+        raise TlemError(
+            f"not a scaled model (a {MODEL_FILE} or a `tlem scale` folder): not JSON; make one with `tlem scale`", file
+        ) from None
+    except OSError as error:
+        raise TlemError(f"cannot read the scaled model: {error.strerror or error}", file) from None
     if not isinstance(d, dict) or d.get("format") != "tlem scaled model":
         raise TlemError("not a tlem scaled model file", file)
     if d.get("version") != FORMAT_VERSION:
