@@ -245,3 +245,25 @@ def test_stances_given_to_no_foot_say_why_in_the_error(tmp_path, capsys):
     err = one_error(capsys, ["run", str(c3d), "--mass", "64", "--plots", "none", "--out", str(tmp_path / "o")])
     assert "given to no foot (why: " in err and "neither foot's markers are over the plate" in err, err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    "option, value, words",
+    [
+        ("--specimen-mass", "-1", "argument --specimen-mass: must be a positive finite number of kg, got '-1'"),
+        ("--first-frames", "0", "--first-frames must be at least 1"),
+    ],
+)
+def test_scale_options_out_of_range_name_the_option(tmp_path, capsys, option, value, words):
+    """`tlem scale --specimen-mass -1` said "mass ratio -72.6 must be positive" (no option named); `--first-frames 0`
+    or -3 was accepted. Both name the option now, before anything is read."""
+    static = str(_subject01() / "subject01_static.trc")
+    argv = ["scale", static, "--mass", "72.6", option, value, "--out", str(tmp_path / "m")]
+    try:
+        code = main(argv)
+    except SystemExit as stop:  # argparse's own
+        code = stop.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert words in err and err.count("\n") == 1, err
+    assert not (tmp_path / "m").exists()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tlem.commands.options import add_output_options, output_folder
+from tlem.commands.options import add_output_options, output_folder, positive_number
 from tlem.errors import TlemError
 from tlem.pipeline.settings import RunSettings
 from tlem.pipeline.time_window import TIME_HELP, deprecated_form, parse_time_window
@@ -39,6 +39,10 @@ def run(args) -> int:
     console = Console()
     time_range = static_window(args.time)  # before anything is read
     output_folder(args, args.static, args.markerset)  # before the computation
+    if args.first_frames < 1:
+        raise TlemError(
+            f"--first-frames must be at least 1 (the frames a walking trial is scaled on), not {args.first_frames}"
+        )
     if not (np.isfinite(args.marker_cutoff) and args.marker_cutoff >= 0):
         raise TlemError(f"--marker-cutoff must be a frequency >= 0 Hz (0: no filter), not {args.marker_cutoff:g}")
     raw = read_trial(args.static)
@@ -134,7 +138,7 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--specimen-mass",
-        type=float,
+        type=positive_number("kg"),
         default=SPECIMEN_MASS_KG,
         help="the specimen's body mass in kg for the muscle mass/PCSA ratios (default %(default)s)",
     )
