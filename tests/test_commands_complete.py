@@ -221,3 +221,12 @@ def test_strength_refuses_an_at_on_the_swept_coordinate(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--at knee_angle_r: that is the coordinate the curve sweeps" in err, err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("option", [["--side", "l"], ["--threshold", "5"], ["--every", "2"]])
+def test_check_paths_refuses_a_bones_option_without_bones(capsys, option):
+    """`tlem check-paths --side l` without --bones swept the paths and ignored the side; an option of --bones given
+    without it is one line now, status 2."""
+    assert main(["check-paths", *option]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{option[0]}: an option of --bones" in err, err

@@ -9,10 +9,17 @@ import json
 from tlem.commands.options import positive_number
 from tlem.errors import TlemError
 
+BONES_DEFAULTS = {"side": "r", "threshold": 3.0, "every": 1}  # the options of --bones (and --trial), their defaults
+
 
 def run(args) -> int:
+    given = [f"--{k}" for k in BONES_DEFAULTS if getattr(args, k) is not None]
+    for k, default in BONES_DEFAULTS.items():
+        setattr(args, k, default if getattr(args, k) is None else getattr(args, k))
     if args.bones or args.trial is not None:
         return run_bones(args)
+    if given:  # they would be ignored: the sweep without --bones tests no bone
+        raise TlemError(f"{', '.join(given)}: an option of --bones (the paths against the bone meshes); add --bones")
     args.step = 1.0 if args.step is None else args.step
     import tlem
     from tlem.analyses.moment_arms import check_paths
@@ -193,18 +200,18 @@ def register(subparsers) -> None:
         help="with --bones: the postures of a gait result folder (its coordinates.mot, and its model/ "
         "if scaled) instead of the sweep",
     )
-    parser.add_argument("--every", type=int, default=1, help="with --trial: every N-th frame (default 1)")
+    parser.add_argument("--every", type=int, default=None, help="with --trial: every N-th frame (default 1)")
     parser.add_argument(
         "--side",
         choices=sorted(SIDES),
-        default="r",
+        default=None,
         help="with --bones: the elements of this side (default r; the generic model is symmetric "
         "but its pelvis mesh is the specimen's)",
     )
     parser.add_argument(
         "--threshold",
         type=positive_number("mm"),
-        default=3.0,
-        help="with --bones: depth in mm below which a path is not reported (default %(default)s)",
+        default=None,
+        help="with --bones: depth in mm below which a path is not reported (default 3.0)",
     )
     parser.set_defaults(func=run)
