@@ -47,8 +47,9 @@ def trial_folders(paths):
 
 
 def read_cohort(paths) -> pd.DataFrame:
-    tables = []
+    tables, found = [], 0
     for folder in trial_folders(paths):
+        found += 1
         table = pd.read_csv(folder / "cycles.csv")
         if table.empty:  # a trial without a complete cycle on the plates writes the header only
             print(f"{folder.name}: no complete gait cycle, left out")
@@ -58,7 +59,10 @@ def read_cohort(paths) -> pd.DataFrame:
         table["mass_kg"] = summary["inputs"].get("mass_kg")
         tables.append(table)
     if not tables:
-        raise SystemExit(f"no cycles.csv in {', '.join(map(str, paths))}")
+        where = ", ".join(map(str, paths))
+        raise SystemExit(
+            f"no complete gait cycle in the cycles.csv of {where}" if found else f"no cycles.csv in {where}"
+        )
     return pd.concat(tables, ignore_index=True)
 
 
