@@ -522,3 +522,24 @@ def test_an_ik_run_from_python_is_the_command_s(subject01, tmp_path, capsys):
     np.testing.assert_allclose(written.column("time"), run.result.time, atol=1e-9)
     k = run.result.coordinate_names.index("knee_angle_r")
     np.testing.assert_allclose(np.radians(written.column("knee_angle_r")), run.result.coordinates[:, k], atol=1e-6)
+
+
+def test_run_ik_takes_a_trial_and_no_time_range(subject01):
+    """``run_ik`` takes a Trial as ``run_gait`` does (it refused one: "a trial is read from a file path"), and
+    ``time_range=None`` (run_gait's "the whole trial"; a TypeError before): the same fit as from the file."""
+    import dataclasses
+
+    from tlem.pipeline.ik import run_ik
+
+    scaled, _ = subject01
+    walk = read_trial(example("opensim-subject01/subject01_walk1.trc"))
+    keep = (walk.markers.time >= 0.6) & (walk.markers.time <= 0.9)
+    part = dataclasses.replace(
+        walk,
+        sources=(),  # built in Python: no file
+        markers=dataclasses.replace(walk.markers, time=walk.markers.time[keep], positions=walk.markers.positions[keep]),
+    )
+    from_trial = run_ik(part, scaled.model, time_range=None)
+    from_file = run_ik(example("opensim-subject01/subject01_walk1.trc"), scaled.model, time_range=(0.6, 0.9))
+    assert from_trial.frames == keep.sum() == from_file.frames
+    np.testing.assert_allclose(from_trial.result.coordinates, from_file.result.coordinates, atol=np.radians(2.0))

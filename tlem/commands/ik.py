@@ -21,6 +21,8 @@ def fit_window(args) -> tuple[float | None, float | None]:
         if args.time is not None:
             raise TlemError("give the window once: --time START:STOP (--start and --end are its deprecated form)")
         deprecated_form("`tlem ik --start/--end`", "--time START:STOP")
+        if args.start is not None and args.end is not None and not args.end > args.start:
+            raise TlemError(f"--end must be after --start, got --start {args.start:g} --end {args.end:g}")
         return args.start, args.end
     window = parse_time_window(args.time, open_ends=True)
     if window is None:
@@ -43,6 +45,8 @@ def run(args) -> int:
         raise TlemError(
             f"--max-iterations must be at least 1 (Gauss-Newton steps per frame), not {args.max_iterations}"
         )
+    if not (np.isfinite(args.marker_cutoff) and args.marker_cutoff >= 0):
+        raise TlemError(f"--marker-cutoff must be a frequency >= 0 Hz (0: no filter), not {args.marker_cutoff:g}")
     if not Path(args.model).exists():
         raise TlemError("no such model folder (make one with `tlem scale`)", args.model)
     output_folder(args, args.trial, args.model, args.markerset, args.ik_setup)  # before the computation

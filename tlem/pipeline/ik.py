@@ -22,9 +22,11 @@ from tlem.errors import TlemError, about
 from tlem.io.opensim_setup import read_ik_setup
 from tlem.io.prepare import prepare
 from tlem.io.read import read_trial
+from tlem.io.trial import Trial
 from tlem.model.build import TlemModel
 from tlem.model.load import load_model
 from tlem.model.markersets import load_markerset
+from tlem.pipeline.arguments import check_ik_arguments
 from tlem.pipeline.settings import IK_FLAG_MM, RunSettings
 from tlem.stages.ik_setup import apply_ik_setup, describe
 from tlem.stages.inverse_kinematics import IKResult, InverseKinematics, ik_report, placement_for_trial, reweighted
@@ -67,27 +69,41 @@ def run_ik(
     flag_mm: float = IK_FLAG_MM,
     progress=None,
 ) -> IKRun:
-    """Inverse kinematics of ``trial`` (a file with markers) on ``model`` (a ``tlem scale`` folder or a
+    """Inverse kinematics of ``trial`` (a file with markers, or a :class:`tlem.io.trial.Trial` in the lab frame, built
+    in Python or read with :func:`tlem.io.read_trial`) on ``model`` (a ``tlem scale`` folder or a
     :class:`tlem.model.build.TlemModel`); see the module doc.
 
     ``markerset``: restrict to / reweight by this marker set (name or TOML; default the model's markers);
     ``weights``: marker -> weight (0 leaves it out); ``ik_setup``: an OpenSim InverseKinematicsTool XML (its weights,
     coordinate tasks and time range; ``weights`` and ``time_range`` override it); ``time_range``: (first, last) s,
-    None for an open side; ``locked_deg``: coordinate -> value held, deg; ``limit_margin_deg``: every joint range
-    widened by this on both sides; ``marker_cutoff_hz``: zero-lag Butterworth cut-off (0: unfiltered);
-    ``max_iterations``: Gauss-Newton steps per frame; ``flag_mm``: the report flags frames above this RMS residual;
-    ``progress(i, n)``: called as frames are fitted. Errors are :class:`tlem.errors.TlemError` naming the file.
+    None for an open side (None: both open); ``locked_deg``: coordinate -> value held, deg; ``limit_margin_deg``:
+    every joint range widened by this on both sides; ``marker_cutoff_hz``: zero-lag Butterworth cut-off (0:
+    unfiltered); ``max_iterations``: Gauss-Newton steps per frame; ``flag_mm``: the report flags frames above this RMS
+    residual; ``progress(i, n)``: called as frames are fitted. Errors are :class:`tlem.errors.TlemError` naming the
+    file; an argument of the wrong kind is one before anything is read
+    (:func:`tlem.pipeline.arguments.check_ik_arguments`).
     """
-    if max_iterations < 1:
-        raise TlemError(f"--max-iterations must be at least 1 (Gauss-Newton steps per frame), not {max_iterations}")
+    trial, time_range, weights, locked_deg = check_ik_arguments(
+        trial,
+        model,
+        markerset=markerset,
+        weights=weights,
+        ik_setup=ik_setup,
+        time_range=time_range,
+        locked_deg=locked_deg,
+        limit_margin_deg=limit_margin_deg,
+        marker_cutoff_hz=marker_cutoff_hz,
+        max_iterations=max_iterations,
+        flag_mm=flag_mm,
+        progress=progress,
+    )
     setup = read_ik_setup(ik_setup) if ik_setup else None
     model_path = None if isinstance(model, TlemModel) else str(model)
     if model_path is not None:
         model = load_model(model_path)
-    if not (np.isfinite(marker_cutoff_hz) and marker_cutoff_hz >= 0):
-        raise TlemError(f"--marker-cutoff must be a frequency >= 0 Hz (0: no filter), not {marker_cutoff_hz:g}")
-    trial_path = trial
-    trial = prepare(read_trial(trial), cutoff={"markers": marker_cutoff_hz or None, "forces": None})
+    trial_path = trial.path if isinstance(trial, Trial) else trial  # the errors name its file (None: built in Python)
+    raw = trial if isinstance(trial, Trial) else read_trial(trial)
+    trial = prepare(raw, cutoff={"markers": marker_cutoff_hz or None, "forces": None})
     if trial.markers is None:
         raise TlemError("the trial has no markers", trial_path)
     chosen = load_markerset(markerset, model.dataset) if markerset else None
@@ -104,30 +120,10 @@ def run_ik(
         placement, tasks, setup_notes = apply_ik_setup(setup, placement, model, weights or {})
         left_out["weight_zero"] = setup_notes["markers_weight_zero"] + setup_notes["markers_without_task"]
     start_s, end_s = time_range
-    window_note = None
     if setup is not None and setup.time_range is not None and start_s is None and end_s is None:
         start_s, end_s = setup.time_range
     measured = np.stack([trial.markers[n] for n in placement.names], axis=1)
-    if start_s is not None or end_s is not None:
-        t = trial.markers.time
-        sel = (t >= (start_s if start_s is not None else -np.inf)) & (t <= (end_s if end_s is not None else np.inf))
-        if not sel.any():
-            raise TlemError("no frames in the requested time range", trial_path)
-        past = [
-            f"{v:g} s"
-            for v, beyond in (
-                (start_s, start_s is not None and start_s < t[0] - 1e-9),
-                (end_s, end_s is not None and end_s > t[-1] + 1e-9),
-            )
-            if beyond
-        ]
-        if past:
-            window_note = (
-                f"the time range reaches past the trial's frames ({t[0]:.3f}–{t[-1]:.3f} s; asked "
-                f"{' and '.join(past)}): only the frames inside it are fitted"
-            )
-    else:
-        sel = np.ones(len(trial.markers.time), bool)
+    sel, window_note = _window(trial.markers.time, start_s, end_s, trial_path)
     locked = {name: np.radians(value) for name, value in (locked_deg or {}).items()}
     ik = InverseKinematics(
         model,
@@ -157,6 +153,34 @@ def run_ik(
         report["ik_setup"] = setup_notes
         report["warnings"] += describe(setup_notes)[1:]
     return IKRun(result, report, trial, model, placement, left_out, n, elapsed, notes, setup_notes)
+
+
+def _window(t: np.ndarray, start_s: float | None, end_s: float | None, trial_path) -> tuple[np.ndarray, str | None]:
+    """The frames of times ``t`` (s) inside ``start_s``..``end_s`` (None: an open side), and a note when the window
+    reaches past them; a TlemError when no frame is inside."""
+    if start_s is None and end_s is None:
+        return np.ones(len(t), bool), None
+    sel = (t >= (start_s if start_s is not None else -np.inf)) & (t <= (end_s if end_s is not None else np.inf))
+    if not sel.any():
+        window = f"{'' if start_s is None else f'{start_s:g}'}:{'' if end_s is None else f'{end_s:g}'} s"
+        raise TlemError(
+            f"no frames in the requested time range {window} (the trial's frames run {t[0]:.3f}–{t[-1]:.3f} s)",
+            trial_path,
+        )
+    past = [
+        f"{v:g} s"
+        for v, beyond in (
+            (start_s, start_s is not None and start_s < t[0] - 1e-9),
+            (end_s, end_s is not None and end_s > t[-1] + 1e-9),
+        )
+        if beyond
+    ]
+    if not past:
+        return sel, None
+    return sel, (
+        f"the time range reaches past the trial's frames ({t[0]:.3f}–{t[-1]:.3f} s; asked "
+        f"{' and '.join(past)}): only the frames inside it are fitted"
+    )
 
 
 def parse_locks(items) -> dict[str, float]:

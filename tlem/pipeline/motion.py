@@ -26,6 +26,7 @@ from tlem.io import prepare, read_trial
 from tlem.io.events import STANCE_THRESHOLD_N
 from tlem.io.opensim_setup import read_ik_setup
 from tlem.io.trial import Trial
+from tlem.io.trial_check import check_trial
 from tlem.model.build import TlemModel
 from tlem.model.load import check_body, load_model
 from tlem.pipeline.results import LeadIn, Motion
@@ -63,14 +64,16 @@ def scale_subject(static, mass: float, height: float | None, markerset, settings
     static trial filtered with the run's cutoffs (recorded in the scaling report). A batch makes it once
     per subject and gives it to each of the subject's trials (``prepare_motion(scaled=...)``)."""
     cutoffs = {"markers": settings.marker_cutoff_hz, "forces": settings.force_cutoff_hz}
-    return scale_model(as_trial(static), mass, height, markerset, cutoff=cutoffs, time_range=static_time)
+    return scale_model(as_trial(static, "static"), mass, height, markerset, cutoff=cutoffs, time_range=static_time)
 
 
-def as_trial(trial, **options) -> Trial:
-    """``trial`` itself when it is a :class:`Trial` (lab frame), else the file read (:func:`tlem.io.read_trial` with
-    ``options``; ``kinetics=True``: an error without ground reactions, for a Trial as well)."""
+def as_trial(trial, what: str = "trial", **options) -> Trial:
+    """``trial`` itself when it is a :class:`Trial` (lab frame; checked, :func:`tlem.io.trial_check.check_trial`,
+    ``what`` naming it in the errors), else the file read (:func:`tlem.io.read_trial` with ``options``;
+    ``kinetics=True``: an error without ground reactions, for a Trial as well)."""
     if not isinstance(trial, Trial):
         return read_trial(trial, **options)
+    trial = check_trial(trial, what)
     if options.get("grf") is not None:
         raise TlemError("grf: a file of ground reactions goes with a .trc file; a Trial carries its own plates",
                         trial.path)
@@ -101,7 +104,7 @@ def body_mass(mass, trial, static, static_time, settings: RunSettings) -> tuple[
     if static is None:
         raise TlemError("the trial gives no body mass and no static trial is given whose force plates could weigh "
                         "the subject: pass --mass KG", trial.path)
-    weighed = mass_from_plates(as_trial(static), time_range=static_time, cutoff_hz=settings.force_cutoff_hz)
+    weighed = mass_from_plates(as_trial(static, "static"), time_range=static_time, cutoff_hz=settings.force_cutoff_hz)
     check_body(weighed.mass_kg, None, static.path if isinstance(static, Trial) else static)
     return weighed.mass_kg, weighed.as_dict()
 
