@@ -49,6 +49,7 @@ def direction_words(coordinate: str) -> tuple[str, str]:
     """The words of a coordinate's positive and negative directions (:data:`LABELS`), with or without its side."""
     return LABELS[without_side(coordinate)]
 
+
 DEFAULT_POSTURES = {
     "hip_flexion": {},
     "hip_adduction": {},

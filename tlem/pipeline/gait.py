@@ -247,7 +247,7 @@ def solve_muscles(motion: Motion, *, settings=None, muscles=None, hill_parameter
     t0 = clock.perf_counter()
     params = mu.run_parameters(settings, hill_parameters)
     ligaments, capsule = _capsule_loads(model, settings, idr)
-    ground_summary = dict(requested) if isinstance(requested, dict) else {"source": "measured (plates)", "grf": requested}
+    ground_summary: dict = dict(requested) if isinstance(requested, dict) else {"source": "measured (plates)", "grf": requested}
     if ground in ("predict", "auto"):
         idr, reactions, extra, ground_summary = _share_with_predicted_ground(
             motion, idr, reactions, paths, params, ligaments, settings, balanced, dt, stage, t0, bar, unmeasured)
