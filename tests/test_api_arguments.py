@@ -165,3 +165,12 @@ def test_run_ik_refuses_a_malformed_trial(walk, monkeypatch):
         tlem.run_ik(side_letters(walk), "no-model-needed")
     with pytest.raises(TlemError, match=r"run_ik: trial must be a file name .* or a tlem.io.trial.Trial"):
         tlem.run_ik(42, "no-model-needed")
+
+
+def test_a_coordinates_model_without_coordinates_is_refused():
+    """`run_gait(..., coordinates_model="gait2392")` without `coordinates` was accepted and ignored."""
+    from tlem.pipeline.settings import GaitSettings
+
+    with pytest.raises(TlemError, match="coordinates_model names the model of a coordinates file"):
+        GaitSettings(coordinates_model="gait2392")
+    assert GaitSettings(coordinates="ik.mot", coordinates_model="gait2392").coordinates_model == "gait2392"

@@ -543,3 +543,19 @@ def test_run_ik_takes_a_trial_and_no_time_range(subject01):
     from_file = run_ik(example("opensim-subject01/subject01_walk1.trc"), scaled.model, time_range=(0.6, 0.9))
     assert from_trial.frames == keep.sum() == from_file.frames
     np.testing.assert_allclose(from_trial.result.coordinates, from_file.result.coordinates, atol=np.radians(2.0))
+
+
+def test_a_fit_with_fewer_equations_than_coordinates_is_warned_of(subject01):
+    """Helen Hayes labels on OpenSim's subject01 walk match 5 markers: 15 coordinates for the model's 21 free ones.
+    The fit's sub-millimetre residual then says nothing of the angles; the run says so (it said nothing). The
+    trial's own markers give no such warning."""
+    from tlem.pipeline.ik import run_ik
+
+    scaled, _ = subject01
+    walk = example("opensim-subject01/subject01_walk1.trc")
+    few = run_ik(walk, scaled.model, markerset="helen-hayes", time_range=(0.5, 0.6))
+    assert any(
+        "the fit is underdetermined: 5 markers (15 coordinates) for 21 free" in w for w in few.report["warnings"]
+    )
+    own = run_ik(walk, scaled.model, time_range=(0.5, 0.6))
+    assert not any("underdetermined" in w for w in own.report["warnings"])

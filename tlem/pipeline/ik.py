@@ -148,11 +148,29 @@ def run_ik(
         result, trial, placement, left_out, flag_mm, model_path if model_path is not None else "", markerset, elapsed
     )
     notes = ([skipped] if skipped else []) + ([window_note] if window_note else [])
+    notes += _underdetermined(model, placement, locked, tasks)
     report["warnings"] = list(notes)
     if setup_notes is not None:
         report["ik_setup"] = setup_notes
         report["warnings"] += describe(setup_notes)[1:]
     return IKRun(result, report, trial, model, placement, left_out, n, elapsed, notes, setup_notes)
+
+
+def _underdetermined(model, placement, locked: dict, tasks) -> list[str]:
+    """A note when the markers (3 coordinates each, weight > 0) and the coordinate tasks give fewer equations than
+    the coordinates left free: such a fit's small residual says nothing of the angles (5 markers of another lab's
+    set for the model's 21 coordinates gave a 0.7 mm median and no word)."""
+    markers = int(np.count_nonzero(np.asarray(placement.weights, float) > 0))
+    equations = 3 * markers + len(tasks or ())
+    free = model.pin_model.nv - len(locked)
+    if equations >= free:
+        return []
+    return [
+        f"the fit is underdetermined: {markers} markers ({3 * markers} coordinates"
+        + (f" and {len(tasks)} coordinate tasks" if tasks else "")
+        + f") for {free} free coordinates: its residual says nothing of the angles, which come from the start and "
+        "the joint limits (a marker set that fits the trial's labels: --markerset)"
+    ]
 
 
 def _window(t: np.ndarray, start_s: float | None, end_s: float | None, trial_path) -> tuple[np.ndarray, str | None]:

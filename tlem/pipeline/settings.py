@@ -277,6 +277,12 @@ class GaitSettings:
     progress: bool = True
     run: RunSettings = field(default_factory=lambda: RunSettings())
 
+    def __post_init__(self):
+        if self.coordinates_model is not None and self.coordinates is None:  # it would be ignored
+            raise TlemError(
+                "run_gait: coordinates_model names the model of a coordinates file: give coordinates too, or neither"
+            )
+
     @classmethod
     def of(cls, settings: GaitSettings | RunSettings | None = None, **fields) -> GaitSettings:
         """A GaitSettings from ``settings`` (a GaitSettings, or a RunSettings for its ``run``) with ``fields``
