@@ -40,6 +40,14 @@ LABELS = {
 }
 
 
+#: LABELS by coordinate name (``hip_flexion_r``, ``lumbar_extension``): what the writers read
+DIRECTION_WORDS = {
+    name: words
+    for base, words in LABELS.items()
+    for name in ((base,) if base.startswith("lumbar") else (f"{base}_r", f"{base}_l"))
+}
+
+
 def without_side(coordinate: str) -> str:
     """``hip_flexion_r`` -> ``hip_flexion``; a coordinate of no side (``lumbar_extension``) as it is."""
     return coordinate[:-2] if coordinate.endswith(("_r", "_l")) else coordinate

@@ -6,7 +6,7 @@ import csv
 import io
 from pathlib import Path
 
-from tlem.analyses.strength import StrengthCurve, direction_words, without_side
+from tlem.analyses.strength import DIRECTION_WORDS, StrengthCurve
 from tlem.output.folders import atomic_folder
 from tlem.output.jsonfile import write_json
 from tlem.output.plotting import pyplot
@@ -16,7 +16,7 @@ def curve_csv(curve) -> str:
     buffer = io.StringIO()
     buffer.write(
         f"# maximal isometric moment about {curve.coordinate} (N m, magnitudes >= 0); pos = moment in the "
-        f"coordinate's positive direction ({' / '.join(direction_words(curve.coordinate))} = pos / neg)\n"
+        f"coordinate's positive direction ({' / '.join(DIRECTION_WORDS[curve.coordinate])} = pos / neg)\n"
     )
     buffer.write(
         f"# sigma {curve.sigma_n_cm2} N/cm^2; a = 1, f(v) = 1; other joints (deg): {curve.posture_deg or 'neutral'}; "
@@ -40,7 +40,7 @@ def plot_curves(curves, path: Path, title: str = "") -> None:
     nrow = (len(panels) + ncol - 1) // ncol
     fig, axes = plt.subplots(nrow, ncol, figsize=(3.6 * ncol, 2.9 * nrow), squeeze=False)
     for ax, (c, d) in zip(axes.flat, panels, strict=False):
-        label = direction_words(c.coordinate)[0 if d == "pos" else 1]
+        label = DIRECTION_WORDS[c.coordinate][0 if d == "pos" else 1]
         ax.plot(c.angles_deg, getattr(c, f"{d}_total"), "k-", lw=1.5, label="active + passive")
         ax.plot(c.angles_deg, getattr(c, f"{d}_active"), "k:", lw=1.5, label="active")
         active_value, active_angle = c.peak(f"{d}_active")
@@ -54,7 +54,7 @@ def plot_curves(curves, path: Path, title: str = "") -> None:
             color="C3",
         )
         value, angle = c.peak(f"{d}_total")
-        ax.set_title(f"{without_side(c.coordinate).replace('_', ' ')}: {label}", fontsize=9)
+        ax.set_title(f"{c.coordinate.removesuffix('_r').removesuffix('_l').replace('_', ' ')}: {label}", fontsize=9)
         ax.set_xlabel(f"{c.coordinate} (deg)", fontsize=8)
         ax.set_ylabel("N·m", fontsize=8)
         ax.tick_params(labelsize=7)
