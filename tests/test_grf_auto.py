@@ -278,3 +278,18 @@ def test_each_cycle_says_what_carried_its_stance(sample03_auto):
     assert stance_reactions(cycle, time, predicted) == "measured and predicted"
     predicted[1:6] = True
     assert stance_reactions(cycle, time, predicted) == "predicted"
+
+
+def test_the_run_says_what_the_scaling_chose(sample03_auto):
+    """docs/guide/own_trial.md: a run prints what it chose (the marker set, the stature, the static frames) and
+    summary.json records it; the stature's source was recorded only in a note's words."""
+    from tlem.commands.run import subject_words
+
+    scaling = sample03_auto.summary["scaling"]
+    assert scaling["height_source"].startswith("estimated from (femur + tibia length)")
+    words = subject_words(scaling)
+    assert words.startswith("scaled with marker set helen-hayes (best match of the shipped sets")
+    assert (
+        f"stature {scaling['height_m']:.2f} m (estimated from" in words
+        and "static frames: the first 10 frames" in words
+    )

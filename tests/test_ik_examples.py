@@ -559,3 +559,12 @@ def test_a_fit_with_fewer_equations_than_coordinates_is_warned_of(subject01):
     )
     own = run_ik(walk, scaled.model, time_range=(0.5, 0.6))
     assert not any("underdetermined" in w for w in own.report["warnings"])
+
+
+def test_the_reports_limit_margin_is_the_degrees_given(subject01):
+    """report.json's ``limit_margin_deg`` is 15 as given (the round trip through radians wrote 14.999999999999998)."""
+    from tlem.pipeline.ik import run_ik
+
+    scaled, _ = subject01
+    run = run_ik(example("opensim-subject01/subject01_walk1.trc"), scaled.model, time_range=(0.5, 0.55))
+    assert run.result.settings["limit_margin_deg"] == RunSettings.ik_limit_margin_deg == 15.0

@@ -179,13 +179,24 @@ def mass_words(inputs: dict) -> str:
     return f"body mass {inputs['mass_kg']:g} kg ({source.get('source', 'given')})"
 
 
+def subject_words(scaling: dict) -> str:
+    """What the scaling chose (``summary["scaling"]``): the marker set, the stature and the static frames, one line."""
+    chosen = scaling.get("markerset_chosen")
+    frames = str(scaling.get("static_frames", "")).split(":")[0]
+    return (
+        f"scaled with marker set {scaling.get('markerset')} ({chosen or 'given'}); stature {scaling['height_m']:.2f} m "
+        f"({scaling.get('height_source', 'given')}); static frames: {frames} ({scaling.get('static_trial')})"
+    )
+
+
 def print_summary(results, out: Path, wall_s: float | None = None, plots: str | None = None) -> None:
     """The terminal's summary of a run; ``wall_s``: the command's own time, reading and writing included;
     ``plots``: the --plots chosen (:data:`tlem.output.plotting.PLOTS`), said on the last line."""
     s = results.summary
     t = s["timing"]
     took = (
-        f"{wall_s:.1f} s in all ({t['total']['seconds']:.1f} s of computing, the rest reading, the model and writing)"
+        f"{wall_s:.1f} s in all ({t['total']['seconds']:.1f} s in the run's stages, reading and scaling among them; "
+        "the rest start-up and writing)"
         if wall_s is not None
         else f"{t['total']['seconds']:.1f} s of computing"
     )
@@ -197,6 +208,8 @@ def print_summary(results, out: Path, wall_s: float | None = None, plots: str | 
         if stage in t:
             print(f"  {stage:20s} {t[stage]['frames_per_second']:9.1f} frames/s")
     print(f"  {mass_words(s['inputs'])}")
+    if s.get("scaling"):  # what the scaling chose (docs/guide/own_trial.md): none with --coordinates
+        print(f"  {subject_words(s['scaling'])}")
     ground = s.get("ground_reactions", {})
     if ground.get("grf") == "auto":
         print("  " + auto_words(ground, s["trial"]["frames"]))

@@ -87,7 +87,10 @@ def run(args) -> int:
         console.print(f"markers not in the set (not used): {', '.join(r['markers_unknown'])}")
     for note in r["notes"]:
         console.print(f"note: {note}")
-    console.print(f"wrote {out} (model.json, model.urdf, report.md)")
+    written = ", ".join(
+        sorted(p.name + ("/" if p.is_dir() else "") for p in Path(out).iterdir() if not p.name.startswith("."))
+    )
+    console.print(f"wrote {out} ({written})")
     if args.verbose:
         console.print(report_markdown(r))
     return 0

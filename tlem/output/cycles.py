@@ -16,7 +16,7 @@ contact_force      hip, knee, ankle, patellofemoral: ``_x``/``_y``/``_z``       
                    (distal segment frame) and the magnitude (no suffix)
 contact_force_bw   the magnitude in % body weight                                %BW
 muscle_force       each muscle part (``tags["part"]``): sum of its elements      N
-activation         each muscle part: mean activation of its elements             0..1
+activation         each muscle part: PCSA-weighted mean of its elements          0..1
 =================  ============================================================  ==========
 
 Columns: ``side`` (r/l), ``cycle`` (0, 1, ... in time order among that side's kept cycles),

@@ -264,8 +264,9 @@ def scale_model(
 
         est = estimate_factors(markerset, measured, generic)  # its errors name the trial (``about`` above)
         notes += est.notes
+        height_source = "given"
         if height is None:
-            height = _stature(trial, est, notes)
+            height, height_source = _stature(trial, est, notes)
         scaled = scale_dataset(generic, est.factors, hip_centre=est.hip_centre, mass_ratio=mass / specimen_mass)
         model = build_model(float(mass), float(height), scaled)
         static_lm, lm_names, lm = _landmark_fit(model, scaled, trial, markerset, used, measured, time[sel])
@@ -285,6 +286,7 @@ def scale_model(
         report = {
             "mass_kg": float(mass),
             "height_m": float(height),
+            "height_source": height_source,
             "specimen_mass_kg": float(specimen_mass),
             "markerset": markerset.name,
             "markerset_file": str(markerset.path),
@@ -402,11 +404,12 @@ def _chosen_static_frames(trial, markerset, used, time_range, first_frames, movi
     return sel, how, from_moving_trial
 
 
-def _stature(trial, est, notes) -> float:
-    """The subject's height (m) when none is given: the trial's, else from the leg lengths (a note says so)."""
+def _stature(trial, est, notes) -> tuple[float, str]:
+    """The subject's height (m) when none is given, and where it came from: the trial's, else from the leg lengths (a
+    note says so)."""
     height = trial.subject.get("height_m") if trial.subject else None
     if height is not None:
-        return height
+        return height, "the trial's subject data"
     legs = [m["subject_m"] for m in est.measurements if m["name"].startswith(("femur", "tibia"))]
     if len(legs) >= 2:
         # thigh 0.245 H, leg 0.246 H: Drillis R, Contini R. Body segment parameters. Report
@@ -420,7 +423,7 @@ def _stature(trial, est, notes) -> float:
     notes.append(
         f"no height given: stature estimated as {height:.3f} m from {how_h}; used by the inertia regression only"
     )
-    return height
+    return height, f"estimated from {how_h}"
 
 
 def _landmark_fit(model, scaled, trial, markerset, used, measured, time):

@@ -491,7 +491,8 @@ class InverseKinematics:
                 "restart_residual_m": self.restart_residual,
                 "joint_limits": "active set + projection",
                 "locked_deg": {k: float(np.degrees(v)) for k, v in self.locked.items()},
-                "limit_margin_deg": float(np.degrees(self.limit_margin)),
+                # rounded back to the degrees it was given in (15, not 14.999999999999998)
+                "limit_margin_deg": round(float(np.degrees(self.limit_margin)), 9),
                 "coordinate_tasks": {
                     nm: {
                         "weight": float(wt),
