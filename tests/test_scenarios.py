@@ -415,6 +415,8 @@ def test_cli_list_and_run(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out")]  # no temporary folders left
     report = (out / "report.md").read_text()
     assert "hip_adduction_r" in report and "| weak | hip_r |" in report
+    # the baseline's ground reactions, which every scenario shares (the plates carry this window: --grf auto's plates)
+    assert json.loads((out / "comparison.json").read_text())["ground_reactions"]["grf"] == "auto"
     # the trial's warnings (the baseline's summary.json) on the terminal and in the report: every run shares them
     warnings = json.loads((out / "baseline" / "summary.json").read_text())["warnings"]
     assert warnings and all(f"warning: {w}" in text and f"- {w}" in report for w in warnings)

@@ -58,6 +58,8 @@ def comparison_dict(run: ScenarioRun) -> dict:
         "title": run.file.title, "file": run.file_label, "description": run.file.description,
         "mrc_fractions": list(run.file.mrc_fractions), "mrc_source": run.file.mrc_source,
         "inputs": s["inputs"], "settings": s["settings"],
+        # the baseline's ground reactions (--grf), which every scenario shares where it predicted any
+        "ground_reactions": {k: v for k, v in s.get("ground_reactions", {}).items() if k in ("grf", "source")},
         "trial": {k: s["trial"][k] for k in ("frames", "start_s", "end_s", "dt_s")},
         "scenarios": {name: run.results[name].summary["scenario"] for name in run.applied},
         "metrics": run.metrics, "changed_muscle_forces": forces, "strength": strength,
