@@ -10,15 +10,13 @@ trial; the one batch that runs is in-process, on a trial that fails at once.
 
 from __future__ import annotations
 
-import importlib
 import json
-import pkgutil
-import sys
 from contextlib import contextmanager
 from importlib import resources
 from pathlib import Path
 
 import pytest
+from helpers.no_computation import forbid_computation
 
 import tlem
 import tlem.analyses.strength
@@ -39,31 +37,8 @@ STRENGTH = ["strength", "--coordinate", "knee_angle_r", "--step", "30"]
 
 @pytest.fixture
 def no_computation(monkeypatch):
-    """Every expensive entry point of the folder-writing commands, and a batch's cluster, fail the test if called.
-
-    Every tlem module is imported first, and each of its names bound to an entry point is patched as well: a module
-    first imported while the patch holds would otherwise keep the fake for the rest of the session (its ``from ...
-    import`` binds what it finds), and fail other tests' runs."""
-
-    def computation_started(*args, **kwargs):
-        raise AssertionError("the computation started before the output folder was checked")
-
-    for found in pkgutil.walk_packages(tlem.__path__, "tlem."):
-        if not found.name.startswith(("tlem.viewer", "tlem.__main__")):
-            importlib.import_module(found.name)
-    for module, name in (
-        (tlem.pipeline.gait, "run_gait"),
-        (tlem.pipeline.gait, "prepare_motion"),
-        (tlem.stages.calibration, "scale_model"),
-        (tlem.io.read, "read_trial"),
-        (tlem, "load_model"),
-        (tlem.analyses.strength, "strength_curve"),
-        (tlem.pipeline.batch, "session_client"),
-    ):
-        original = getattr(module, name)
-        for loaded in [m for key, m in sys.modules.items() if key.startswith("tlem")]:
-            if getattr(loaded, name, None) is original:
-                monkeypatch.setattr(loaded, name, computation_started)
+    """Every expensive entry point of the folder-writing commands, and a batch's cluster, fail the test if called."""
+    forbid_computation(monkeypatch, (tlem.pipeline.batch, "session_client"))
     monkeypatch.setattr(tlem.pipeline.cluster, "start_worker_server", lambda: None)  # no fork server for a refusal
 
 

@@ -293,3 +293,21 @@ def test_the_run_says_what_the_scaling_chose(sample03_auto):
         f"stature {scaling['height_m']:.2f} m (estimated from" in words
         and "static frames: the first 10 frames" in words
     )
+
+
+def test_unmeasured_frames_reach_one_filter_period_around_a_lost_segment(monkeypatch):
+    """unmeasured_frames widens the frames a segment lacks markers in by the filter period on both sides, as the
+    distance to the nearest such frame (it had built an n x n matrix of distances: 10 GB for a 10-minute walk)."""
+    from types import SimpleNamespace
+
+    import tlem.pipeline.motion as motion_module
+
+    time = np.arange(0.0, 10.0, 0.01)
+    lost = np.zeros(time.size, bool)
+    lost[[300, 301, 700]] = True
+    monkeypatch.setattr(motion_module, "poorly_measured_frames", lambda m: {"r": lost, "l": np.zeros_like(lost)})
+    got = motion_module.unmeasured_frames(SimpleNamespace(time=time), 0.1)
+    nearest = np.min(np.abs(time[:, None] - time[lost][None, :]), axis=1)  # the direct definition, on 1,000 frames
+    np.testing.assert_array_equal(got, nearest <= 0.1 + 1e-9)
+    assert got[290] and got[311] and not got[289] and not got[312] and got.sum() == 22 + 21
+    assert not motion_module.unmeasured_frames(SimpleNamespace(time=time), 0.0)[299]

@@ -20,6 +20,7 @@ from importlib import resources
 from pathlib import Path
 
 import pytest
+from helpers.no_computation import forbid_computation
 
 from tlem.cli import build_parser, join_negative_values, main
 from tlem.io.files import write_text_atomic
@@ -33,24 +34,7 @@ TIMEOUT_S = 120
 @pytest.fixture
 def no_computation(monkeypatch):
     """Every expensive entry point of the folder-writing commands fails the test when called."""
-    import tlem
-    import tlem.analyses.strength
-    import tlem.io.read
-    import tlem.pipeline.gait
-    import tlem.stages.calibration
-
-    def computation_started(*args, **kwargs):
-        raise AssertionError("the computation started before the output folder was checked")
-
-    for module, name in (
-        (tlem.pipeline.gait, "run_gait"),
-        (tlem.pipeline.gait, "prepare_motion"),
-        (tlem.stages.calibration, "scale_model"),
-        (tlem.io.read, "read_trial"),
-        (tlem, "load_model"),
-        (tlem.analyses.strength, "strength_curve"),
-    ):
-        monkeypatch.setattr(module, name, computation_started)
+    forbid_computation(monkeypatch)
 
 
 def user_folder(path: Path) -> dict[str, bytes]:

@@ -394,9 +394,11 @@ def unmeasured_frames(motion: Motion, filter_period_s: float = 0.0) -> np.ndarra
     mask = poor["r"] | poor["l"]
     if not mask.any() or filter_period_s <= 0.0:
         return mask
-    lost = motion.time[mask]
-    nearest = np.abs(motion.time[:, None] - lost[None, :]).min(axis=1)
-    return nearest <= filter_period_s + 1e-9
+    lost = np.sort(motion.time[mask])  # the nearest lost frame from its two neighbours in time: O(n log n) memory-free
+    k = np.searchsorted(lost, motion.time)
+    before = np.abs(motion.time - lost[np.clip(k - 1, 0, lost.size - 1)])
+    after = np.abs(lost[np.clip(k, 0, lost.size - 1)] - motion.time)
+    return np.minimum(before, after) <= filter_period_s + 1e-9
 
 
 def motion_findings(motion: Motion, filter_period_s: float = 0.0) -> list:
